@@ -1,0 +1,46 @@
+"""Velocity-loss accounting: where every m/s of the rocket's ideal delta-V went.
+
+Speed budget (each term an integral over the flight of a loss rate output by the
+model Functions in :mod:`ascent_opt.dynamics`)::
+
+    final_speed - initial_speed = ideal - gravity - drag - steering   (+ rotation)
+
+ideal = int T/m dt (rocket equation: Isp g0 ln(m0/mf) in vacuum), gravity =
+int g sin(gamma) dt, drag = int D/m dt, steering = int T/m (1 - cos alpha) dt.
+On the round Earth the speeds are inertial and ``rotation`` is the inertial
+speed the pad already has, Omega (R + h) cos L; the speed change is counted from
+rest on the pad.
+"""
+
+from dataclasses import asdict, dataclass
+
+#: Cumulative integrals carried by every trajectory, in budget order.
+LOSS_TERMS = ("ideal", "gravity", "drag", "steering")
+
+
+@dataclass(frozen=True)
+class LossBudget:
+    """A closed speed budget, m/s."""
+
+    ideal: float
+    gravity: float
+    drag: float
+    steering: float
+    rotation: float
+    achieved: float  # final speed minus initial Earth-relative speed
+
+    @property
+    def total_loss(self):
+        """gravity + drag + steering (m/s)."""
+        return self.gravity + self.drag + self.steering
+
+    @property
+    def closure_error(self):
+        """(ideal - losses + rotation) - achieved, m/s: 0 up to integration error."""
+        return self.ideal - self.total_loss + self.rotation - self.achieved
+
+    def as_dict(self):
+        """Plain dict with every term and the total loss (m/s)."""
+        d = asdict(self)
+        d["total_loss"] = self.total_loss
+        return d

@@ -1,0 +1,341 @@
+"""The problem statement: vehicle, Earth, site, guidance, limits, target, objective.
+
+Plain frozen dataclasses (picklable, hashable), validated on construction; a
+problem can be written in Python or as a TOML file (:func:`load_problem`).
+"""
+
+import math
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
+from pathlib import Path
+
+import tomllib
+
+from .atmosphere import Atmosphere
+from .earth import Earth, LaunchSite
+from .validation import (
+    ProblemError,
+    finite,
+    in_range,
+    non_negative,
+    one_of,
+    positive,
+    positive_or_inf,
+)
+from .vehicle import Stage, Vehicle
+
+PROBLEMS_DIR = Path(__file__).resolve().parent.parent / "problems"
+
+PROGRAMS = ("gravity_turn", "pitch_rate", "pitch_table", "vertical")
+STEERING = ("gravity_turn", "free", "vertical")
+QUANTITIES = ("final_mass", "final_speed", "final_altitude", "final_time", "total_loss")
+
+
+@dataclass(frozen=True)
+class Guidance:
+    """How the simulator steers; also the optimizer's initial guess.
+
+    Parameters
+    ----------
+    program : str
+        ``gravity_turn``: vertical rise to ``pitchover_speed``, a kick of
+        ``pitchover_angle`` from vertical, then thrust along the air-relative
+        velocity (alpha = 0). ``pitch_rate``: after the rise the pitch attitude
+        falls at ``pitch_rate`` for ``pitch_duration``, then a gravity turn.
+        ``pitch_table``: pitch attitude from ``pitch_table`` rows (time s,
+        pitch deg) after the rise, then a gravity turn. ``vertical``: no turn.
+    pitchover_speed : float
+        Speed at which the vertical rise ends (m/s).
+    pitchover_angle : float
+        Kick angle delta from vertical (deg).
+    throttle : float
+        Throttle setting held during the simulation.
+    """
+
+    program: str = "gravity_turn"
+    pitchover_speed: float = 50.0
+    pitchover_angle: float = 2.0
+    pitch_rate: float = 0.5
+    pitch_duration: float = 10.0
+    pitch_table: tuple = ()
+    throttle: float = 1.0
+
+    def __post_init__(self):
+        one_of("guidance.program", self.program, PROGRAMS)
+        non_negative("guidance.pitchover_speed", self.pitchover_speed, "m/s")
+        in_range("guidance.pitchover_angle", self.pitchover_angle, 0.0, 90.0, "deg")
+        finite("guidance.pitch_rate", self.pitch_rate, "deg/s")
+        non_negative("guidance.pitch_duration", self.pitch_duration, "s")
+        in_range("guidance.throttle", self.throttle, 0.0, 1.0)
+        rows = tuple(tuple(finite("guidance.pitch_table", v) for v in r) for r in self.pitch_table)
+        if self.program == "pitch_table":
+            if len(rows) < 2 or any(len(r) != 2 for r in rows):
+                raise ProblemError(
+                    f"guidance.pitch_table = {self.pitch_table!r}: give at least 2 "
+                    "[time s, pitch deg] rows"
+                )
+            times = [r[0] for r in rows]
+            if any(b <= a for a, b in zip(times, times[1:], strict=False)):
+                raise ProblemError(f"guidance.pitch_table times {times} must increase strictly")
+        object.__setattr__(self, "pitch_table", rows)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Path limits; ``inf`` means no limit."""
+
+    max_dynamic_pressure: float = math.inf  # Pa
+    max_load_factor: float = math.inf  # total sensed acceleration / g0
+    max_axial_load_factor: float = math.inf  # along the body axis / g0
+    max_q_alpha: float = math.inf  # Pa rad
+    max_angle_of_attack: float = 90.0  # deg, bound on the optimizer's steering
+
+    def __post_init__(self):
+        positive_or_inf("limits.max_dynamic_pressure", self.max_dynamic_pressure, "Pa")
+        positive_or_inf("limits.max_load_factor", self.max_load_factor)
+        positive_or_inf("limits.max_axial_load_factor", self.max_axial_load_factor)
+        positive_or_inf("limits.max_q_alpha", self.max_q_alpha, "Pa rad")
+        in_range("limits.max_angle_of_attack", self.max_angle_of_attack, 0.0, 180.0, "deg")
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """State at t = 0 for the flat-earth model (the round model starts on the pad)."""
+
+    speed: float = 0.0  # m/s
+    flight_path_angle: float = 90.0  # deg
+    altitude: float = 0.0  # m
+    range: float = 0.0  # m
+
+    def __post_init__(self):
+        non_negative("initial.speed", self.speed, "m/s")
+        in_range("initial.flight_path_angle", self.flight_path_angle, -90.0, 90.0, "deg")
+        finite("initial.altitude", self.altitude, "m")
+        finite("initial.range", self.range, "m")
+
+
+@dataclass(frozen=True)
+class Target:
+    """Final conditions; ``None`` leaves a quantity free."""
+
+    altitude: float | None = None  # m
+    speed: float | None = None  # m/s
+    flight_path_angle: float | None = None  # deg
+
+    def __post_init__(self):
+        if self.altitude is not None:
+            finite("target.altitude", self.altitude, "m")
+        if self.speed is not None:
+            non_negative("target.speed", self.speed, "m/s")
+        if self.flight_path_angle is not None:
+            in_range("target.flight_path_angle", self.flight_path_angle, -90.0, 90.0, "deg")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """An ascent problem: what to fly and what to achieve (SI units, angles in deg).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    model : str
+        ``flat`` (vertical plane, flat earth) or ``round`` (rotating Earth, 3-D).
+    flat_gravity : str
+        Flat model only: ``constant`` (g0) or ``inverse_square`` (mu / (R + h)^2).
+    stop_altitude : float or None
+        The simulation ends when this altitude is reached (m).
+    steering : str
+        What the optimizer may choose: ``gravity_turn`` (pitch-over and
+        throttle), ``free`` (full steering) or ``vertical``.
+    objective : str
+        ``"maximize <q>"`` or ``"minimize <q>"``, q in final_mass, final_speed,
+        final_altitude, final_time, total_loss.
+    """
+
+    vehicle: Vehicle
+    name: str = "problem"
+    description: str = ""
+    model: str = "flat"
+    flat_gravity: str = "constant"
+    earth: Earth = field(default_factory=Earth)
+    atmosphere: Atmosphere = field(default_factory=Atmosphere)
+    site: LaunchSite = field(default_factory=LaunchSite)
+    initial: InitialState = field(default_factory=InitialState)
+    guidance: Guidance = field(default_factory=Guidance)
+    limits: Limits = field(default_factory=Limits)
+    target: Target = field(default_factory=Target)
+    steering: str = "gravity_turn"
+    objective: str = "maximize final_mass"
+    stop_altitude: float | None = None
+    max_time: float = 3000.0
+    pitchover_speed_bounds: tuple = (1.0, 300.0)
+    pitchover_angle_bounds: tuple = (0.0, 45.0)
+
+    def __post_init__(self):
+        one_of("model", self.model, ("flat", "round"))
+        one_of("flat_gravity", self.flat_gravity, ("constant", "inverse_square"))
+        one_of("steering", self.steering, STEERING)
+        parse_objective(self.objective)
+        if self.stop_altitude is not None:
+            finite("stop_altitude", self.stop_altitude, "m")
+        positive("max_time", self.max_time, "s")
+        _bounds("pitchover_speed_bounds", self.pitchover_speed_bounds, 0.0, math.inf, "m/s")
+        _bounds("pitchover_angle_bounds", self.pitchover_angle_bounds, 0.0, 90.0, "deg")
+        object.__setattr__(self, "pitchover_speed_bounds", tuple(self.pitchover_speed_bounds))
+        object.__setattr__(self, "pitchover_angle_bounds", tuple(self.pitchover_angle_bounds))
+        tw = self.vehicle.thrust_to_weight(self.earth.g0)
+        if tw <= 1.0:
+            raise ProblemError(
+                f"vehicle lift-off thrust-to-weight = {tw:.3f} (stage "
+                f"'{self.vehicle.stages[0].name}' sea-level thrust over lift-off weight): must "
+                "exceed 1 to leave the pad; raise the thrust or lower the masses"
+            )
+
+    def replace(self, **changes):
+        """A copy with fields changed (validated again)."""
+        return replace(self, **changes)
+
+
+def _bounds(name, pair, lo, hi, unit):
+    if len(tuple(pair)) != 2:
+        raise ProblemError(f"{name} = {pair!r}: give [lower, upper] in {unit}")
+    a, b = (in_range(name, v, lo, hi, unit) for v in pair)
+    if a > b:
+        raise ProblemError(f"{name} = {list(pair)!r}: lower bound exceeds upper bound")
+
+
+def parse_objective(text):
+    """``("maximize" | "minimize", quantity)`` from an objective string."""
+    parts = str(text).split()
+    if len(parts) != 2 or parts[0] not in ("maximize", "minimize") or parts[1] not in QUANTITIES:
+        raise ProblemError(
+            f"objective = {text!r}: write 'maximize <q>' or 'minimize <q>' with q one of "
+            + ", ".join(QUANTITIES)
+        )
+    return parts[0], parts[1]
+
+
+# ---------------------------------------------------------------- TOML loading
+
+_SECTIONS = {
+    "earth": Earth,
+    "atmosphere": Atmosphere,
+    "site": LaunchSite,
+    "initial": InitialState,
+    "guidance": Guidance,
+    "limits": Limits,
+    "target": Target,
+}
+
+
+def bundled_problems():
+    """Names of the problems shipped in ``problems/``."""
+    return sorted(p.stem for p in PROBLEMS_DIR.glob("*.toml"))
+
+
+def resolve_problem_path(name_or_path):
+    """Path of a problem file given a path or the name of a bundled problem."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.exists():
+            raise ProblemError(f"problem file {str(p)!r} does not exist")
+        return p
+    bundled = PROBLEMS_DIR / f"{name_or_path}.toml"
+    if bundled.exists():
+        return bundled
+    raise ProblemError(
+        f"problem {name_or_path!r} is neither a file nor a bundled problem; bundled: "
+        + ", ".join(bundled_problems())
+    )
+
+
+def load_problem(name_or_path):
+    """Load and validate a problem from a TOML file or a bundled problem name."""
+    path = resolve_problem_path(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ProblemError(f"{path}: not valid TOML: {e}") from None
+    data.setdefault("name", path.stem)
+    return problem_from_dict(data)
+
+
+def problem_from_dict(data):
+    """Build a validated Problem from nested dicts (as read from TOML or JSON)."""
+    data = dict(data)
+    if "vehicle" not in data:
+        raise ProblemError("missing section [vehicle]: a problem needs a vehicle with stages")
+    kwargs = {}
+    for key, value in data.items():
+        if key == "vehicle":
+            kwargs[key] = _vehicle(value)
+        elif key in _SECTIONS:
+            kwargs[key] = _build(_SECTIONS[key], value, f"[{key}]")
+        else:
+            kwargs[key] = value
+    _check_keys(Problem, kwargs, "the top level")
+    return Problem(**kwargs)
+
+
+def _vehicle(table):
+    table = _as_table(table, "[vehicle]")
+    stages = table.get("stages")
+    if not stages:
+        raise ProblemError("[vehicle] has no [[vehicle.stages]]: give at least one stage")
+    built = []
+    for i, st in enumerate(stages):
+        st = dict(_as_table(st, f"[[vehicle.stages]] #{i + 1}"))
+        st.setdefault("name", f"stage{i + 1}")
+        where = f"[[vehicle.stages]] '{st['name']}'"
+        if "wet_mass" in st:
+            if "propellant_mass" in st:
+                raise ProblemError(f"{where}: give propellant_mass or wet_mass, not both")
+            _check_keys(Stage, {k: v for k, v in st.items() if k != "wet_mass"}, where)
+            wet = st.pop("wet_mass")
+            if "dry_mass" not in st:
+                raise ProblemError(f"{where}: missing field 'dry_mass' (kg)")
+            built.append(Stage.from_wet_mass(wet, st.pop("dry_mass"), **st))
+        else:
+            built.append(_build(Stage, st, where))
+    rest = {k: v for k, v in table.items() if k != "stages"}
+    _check_keys(Vehicle, rest, "[vehicle]")
+    return Vehicle(stages=tuple(built), **rest)
+
+
+def _as_table(value, where):
+    if not isinstance(value, dict):
+        raise ProblemError(f"{where} must be a table, got {value!r}")
+    return value
+
+
+def _check_keys(cls, table, where):
+    allowed = [f.name for f in fields(cls)]
+    unknown = [k for k in table if k not in allowed]
+    if unknown:
+        raise ProblemError(
+            f"unknown key {unknown[0]!r} in {where}; allowed keys: {', '.join(allowed)}"
+        )
+    required = [
+        f.name
+        for f in fields(cls)
+        if f.default is MISSING and f.default_factory is MISSING and f.name not in table
+    ]
+    if required:
+        raise ProblemError(f"missing field {required[0]!r} in {where}")
+
+
+
+def _build(cls, table, where):
+    table = _as_table(table, where)
+    _check_keys(cls, table, where)
+    return cls(**table)
+
+
+def to_dict(obj):
+    """Nested plain dict of a problem (or any of its parts), for JSON provenance."""
+    if is_dataclass(obj):
+        return {f.name: to_dict(getattr(obj, f.name)) for f in fields(obj)}
+    if isinstance(obj, tuple):
+        return [to_dict(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return str(obj)
+    return obj

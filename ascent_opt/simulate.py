@@ -1,0 +1,379 @@
+"""Forward simulation of an ascent from the model Functions in :mod:`ascent_opt.dynamics`.
+
+A flight is a sequence of segments (vertical rise, pitch-over, gravity turn,
+coast) integrated by CVODES in normalized time, each ending at its duration or
+at the first event (pitch-over speed, target altitude, ground impact). Events
+are found on the output grid, then located to 1e-10 of the grid spacing by an
+Illinois (safeguarded secant) iteration on the step from the last grid point.
+
+The lift-off singularity of gamma' = -g cos(gamma)/V is avoided by design: the
+vertical rise holds gamma at 90 deg (model parameter ``vertical = 1``) until
+the pitch-over speed, and the model's 1/V is regularized so it is finite anyway.
+"""
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from . import dynamics
+from .earth import local_frame, pad_state
+from .losses import LOSS_TERMS, LossBudget
+from .problem import Guidance, Problem
+from .signals import names
+from .smooth import safe_norm
+from .trajectory import Event, Trajectory
+
+N_GRID = 201  # output points per segment
+TOL = 1e-10  # CVODES relative and absolute tolerance (states scaled to order one)
+
+
+# ---------------------------------------------------------------- problem -> model data
+
+
+def model_for(problem: Problem, stage: int = 0) -> dynamics.Model:
+    """The model Function set of ``problem`` with the aerodynamics of ``stage``."""
+    cd = problem.vehicle.stages[stage].drag_coefficient
+    if problem.model == "flat":
+        return dynamics.flat_model(problem.earth, problem.atmosphere, cd, problem.flat_gravity)
+    return dynamics.round_model(problem.earth, problem.atmosphere, cd)
+
+
+def stage_parameters(problem: Problem, stage: int, vertical: bool = False) -> np.ndarray:
+    """Model parameter vector ``p`` of a stage, in the order of ``model.parameters``."""
+    s = problem.vehicle.stages[stage]
+    p = [s.thrust_vac, s.mass_flow_at(problem.earth.g0), s.exit_area, s.reference_area,
+         s.lift_curve_slope]
+    if problem.model == "flat":
+        p.append(1.0 if vertical else 0.0)
+    return np.array(p)
+
+
+def state_scale(problem: Problem) -> np.ndarray:
+    """Reference magnitude of each state (SI), from the exhaust speed, Earth and lift-off mass."""
+    m0 = problem.vehicle.liftoff_mass
+    g0 = problem.earth.g0
+    c = problem.vehicle.stages[0].isp_vac * g0  # exhaust speed, m/s
+    if problem.model == "flat":
+        return np.array([c, 1.0, c * c / g0, c * c / g0, m0])
+    r = problem.earth.radius
+    v = math.sqrt(problem.earth.mu / r)
+    return np.array([r, r, r, v, v, v, m0])
+
+
+def initial_state(problem: Problem) -> np.ndarray:
+    """State vector at t = 0 (SI): the flat model's ``initial``, or at rest on the pad."""
+    m0 = problem.vehicle.liftoff_mass
+    if problem.model == "flat":
+        ini = problem.initial
+        gam = math.radians(ini.flight_path_angle)
+        return np.array([ini.speed, gam, ini.altitude, ini.range, m0])
+    r, v = pad_state(problem.site, problem.earth)
+    return np.concatenate([r, v, [m0]])
+
+
+def pitch_over(problem: Problem, x, angle_deg):
+    """State after the pitch-over kick: the air-relative velocity tilted ``angle_deg``
+    from vertical toward the launch azimuth, its magnitude kept."""
+    x = np.array(x, dtype=float)
+    gam = math.radians(90.0 - angle_deg)
+    if problem.model == "flat":
+        x[1] = gam
+        return x
+    model = model_for(problem)
+    v_rel = np.asarray(model.air_velocity(x)).ravel()
+    lat = math.degrees(math.asin(x[2] / np.linalg.norm(x[:3])))
+    lon = math.degrees(math.atan2(x[1], x[0]))
+    up, east, north = local_frame(lat, lon)
+    az = math.radians(problem.site.azimuth)
+    heading = math.sin(az) * east + math.cos(az) * north
+    v_new = np.linalg.norm(v_rel) * (math.sin(gam) * up + math.cos(gam) * heading)
+    x[3:6] = x[3:6] + v_new - v_rel
+    return x
+
+
+# ---------------------------------------------------------------- steering laws
+
+#: Number of law parameters w (w[0] is always the throttle).
+LAW_SIZES = {"along": 1, "vertical": 1, "pitch_rate": 4, "pitch_table": 1}
+
+
+def _law(model, kind, t, x, w, pitch_table):
+    """Controls u(t, x) of a steering law, as an SX expression.
+
+    along: thrust along the air-relative velocity (gravity turn); vertical: thrust
+    along the local vertical; pitch_rate: pitch theta = w1 - w2 (t - w3);
+    pitch_table: pitch interpolated from (t, theta deg) rows. Pitch programs are
+    flat-model only.
+    """
+    if model.kind == "flat":
+        gam = x[1]
+        if kind in ("along", "vertical"):
+            alpha = 0
+        elif kind == "pitch_rate":
+            alpha = w[1] - w[2] * (t - w[3]) - gam
+        else:
+            times, pitch = zip(*pitch_table, strict=True)
+            theta = ca.interpolant("pitch", "linear", [list(times)], list(np.radians(pitch)))
+            alpha = theta(t) - gam
+        return ca.vertcat(w[0], alpha)
+    if kind == "vertical":
+        direction = x[0:3] / safe_norm(x[0:3], 1.0)
+    elif kind == "along":
+        v_rel = model.air_velocity(x)
+        direction = v_rel / safe_norm(v_rel, dynamics.SPEED_EPS)
+    else:
+        raise NotImplementedError(f"guidance program {kind!r} needs the flat model")
+    return ca.vertcat(w[0], direction)
+
+
+@dataclass(frozen=True)
+class _Integrators:
+    grid: ca.Function  # normalized time [0, 1], output at N_GRID points
+    step: ca.Function  # normalized time [0, 1], end point only
+    controls: ca.Function  # u(t, x, w)
+
+
+@lru_cache(maxsize=64)
+def _integrators(model, kind, pitch_table=()):
+    """CVODES integrators of ``x' = f(t, x, law(t, x, w), p)`` plus the loss quadratures.
+
+    Parameters of the integrators: ``[t0, dt, scale (nx), p, w]``; the state is
+    ``z = x / scale`` and time ``t = t0 + tau dt`` with tau in [0, 1].
+    """
+    nx, npar, nw = model.nx, len(model.parameters), LAW_SIZES[kind]
+    tau, t0, dt = ca.SX.sym("tau"), ca.SX.sym("t0"), ca.SX.sym("dt")
+    z, s = ca.SX.sym("z", nx), ca.SX.sym("s", nx)
+    p, w = ca.SX.sym("p", npar), ca.SX.sym("w", nw)
+    t, x = t0 + tau * dt, s * z
+    res = model.f(t=t, x=x, u=_law(model, kind, t, x, w, pitch_table), p=p)
+    dae = {
+        "t": tau,
+        "x": z,
+        "p": ca.vertcat(t0, dt, s, p, w),
+        "ode": dt * res["xdot"] / s,
+        "quad": dt * ca.vertcat(*[res[n] for n in dynamics.LOSS_RATES]),
+    }
+    opts = {"abstol": TOL, "reltol": TOL, "max_num_steps": 200000}
+    grid = ca.integrator("grid", "cvodes", dae, 0.0, np.linspace(0, 1, N_GRID), opts)
+    step = ca.integrator("step", "cvodes", dae, 0.0, 1.0, opts)
+    ts, xs = ca.SX.sym("t"), ca.SX.sym("x", nx)
+    controls = ca.Function("u", [ts, xs, w], [_law(model, kind, ts, xs, w, pitch_table)])
+    return _Integrators(grid, step, controls)
+
+
+# ---------------------------------------------------------------- flying
+
+
+@dataclass(frozen=True)
+class _Stop:
+    """A terminal or segment-ending condition: ``direction * (output - level)`` crosses 0 upward."""
+
+    name: str
+    output: str
+    level: float
+    direction: int = 1
+
+
+@dataclass
+class _Flight:
+    """What has been flown so far (internal accumulator)."""
+
+    problem: Problem
+    t: float
+    x: np.ndarray
+    loss: np.ndarray = field(default_factory=lambda: np.zeros(len(LOSS_TERMS)))
+    chunks: list = field(default_factory=list)
+    events: list = field(default_factory=list)
+    phase_names: list = field(default_factory=list)
+
+    def segment(self, name, stage, kind, w, duration, vertical=False, stops=()):
+        """Fly one segment; return the name of the stop that ended it, or None."""
+        problem = self.problem
+        model = model_for(problem, stage)
+        table = problem.guidance.pitch_table if kind == "pitch_table" else ()
+        integ = _integrators(model, kind, table)
+        p = stage_parameters(problem, stage, vertical)
+        scale = state_scale(problem)
+        w = np.atleast_1d(np.asarray(w, dtype=float))
+
+        def run(fn, t0, z0, dt):
+            sol = fn(x0=z0, p=np.concatenate([[t0, dt], scale, p, w]))
+            return np.asarray(sol["xf"]) * scale[:, None], np.asarray(sol["qf"])
+
+        def evaluate(ts, xs):
+            us = np.asarray(integ.controls(np.atleast_2d(ts), xs, w))
+            res = model.f(t=np.atleast_2d(ts), x=xs, u=us, p=p)
+            return us, {k: np.asarray(v).ravel() for k, v in res.items() if k != "xdot"}
+
+        xs, qs = run(integ.grid, self.t, self.x / scale, duration)
+        ts = self.t + np.linspace(0.0, 1.0, N_GRID) * duration
+        hit = None
+        if stops and duration > 0:
+            _, out = evaluate(ts, xs)
+            g = np.array([[s.direction * (out[s.output][k] - s.level) for s in stops]
+                          for k in range(N_GRID)])
+            crossed = np.argwhere((g[:-1] <= 0) & (g[1:] > 0))
+            if g[0].max() > 0:  # already past a stop at the start: it happens at once
+                hit, k = stops[int(np.argmax(g[0]))], 0
+                ts, xs, qs = ts[:1], xs[:, :1], qs[:, :1]
+            elif crossed.size:
+                k = int(crossed[:, 0].min())
+                hit = stops[int(crossed[crossed[:, 0] == k][0, 1])]
+
+                def g_at(dt):
+                    xe, qe = run(integ.step, ts[k], xs[:, k] / scale, dt)
+                    _, oe = evaluate([ts[k] + dt], xe)
+                    return hit.direction * (oe[hit.output][0] - hit.level), xe, qe
+
+                dt_hit, x_hit, q_hit = _illinois(g_at, g[k, stops.index(hit)],
+                                                 duration / (N_GRID - 1))
+                ts = np.append(ts[: k + 1], ts[k] + dt_hit)
+                xs = np.column_stack([xs[:, : k + 1], x_hit])
+                qs = np.column_stack([qs[:, : k + 1], qs[:, k : k + 1] + q_hit])
+        us, out = evaluate(ts, xs)
+        series = dict(out)
+        series.update({n: xs[i] for i, n in enumerate(names(model.states))})
+        series.update({n: us[i] for i, n in enumerate(names(model.controls))})
+        series.update({n: self.loss[i] + qs[i] for i, n in enumerate(LOSS_TERMS)})
+        self.phase_names.append(name)
+        self.chunks.append((ts, series))
+        self.t, self.x, self.loss = float(ts[-1]), xs[:, -1].copy(), self.loss + qs[:, -1]
+        if hit is not None:
+            self.events.append(Event(hit.name, self.t))
+        return hit.name if hit is not None else None
+
+
+def _illinois(g_at, g_left, step, max_iter=60):
+    """Root of g on (0, step] given g(0) = g_left <= 0 < g(step): the Illinois method."""
+    a, ga = 0.0, g_left
+    b = step
+    gb, xb, qb = g_at(b)
+    side = 0
+    for _ in range(max_iter):
+        c = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
+        if not a < c < b:
+            c = 0.5 * (a + b)
+        gc, xc, qc = g_at(c)
+        if gc > 0:
+            b, gb, xb, qb = c, gc, xc, qc
+            ga = ga * 0.5 if side == 1 else ga
+            side = 1
+        else:
+            a, ga = c, gc
+            gb = gb * 0.5 if side == -1 else gb
+            side = -1
+        if b - a < 1e-10 * step or gc == 0:
+            break
+    return b, xb[:, -1], qb[:, -1:]
+
+
+def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
+    """Fly ``problem`` open loop with its guidance program (or ``guidance``).
+
+    Each stage burns at the guidance throttle to depletion, drops its dry mass and
+    coasts for ``coast_after``; stage 1 starts with the vertical rise and pitch
+    program. The flight stops early at ``problem.stop_altitude`` or ground impact.
+    """
+    g = guidance or problem.guidance
+    fl = _Flight(problem, 0.0, initial_state(problem))
+    stops = [_Stop("ground_impact", "altitude", 0.0, -1)]
+    if problem.stop_altitude is not None:
+        stops.insert(0, _Stop("stop_altitude", "altitude", problem.stop_altitude, 1))
+    stops = tuple(stops)
+    nstage = len(problem.vehicle.stages)
+    ended = None
+    for k, stage in enumerate(problem.vehicle.stages):
+        burn = stage.burn_time(problem.earth.g0) / max(g.throttle, 1e-12)
+        t_out = fl.t + burn
+        if k == 0:
+            ended = _first_stage_turn(fl, g, stops, t_out)
+        if ended is None and t_out > fl.t:
+            ended = fl.segment("gravity_turn" if g.program != "vertical" else "vertical",
+                               k, "along" if g.program != "vertical" else "vertical", g.throttle,
+                               t_out - fl.t, vertical=g.program == "vertical", stops=stops)
+        if ended is not None:
+            break
+        fl.events.append(Event("burnout", fl.t))
+        if k < nstage - 1:
+            fl.x[-1] -= stage.dry_mass
+            fl.events.append(Event("staging", fl.t))
+            if stage.coast_after > 0:
+                ended = fl.segment("coast", k + 1, "along", 0.0, stage.coast_after,
+                                   vertical=g.program == "vertical", stops=stops)
+                if ended is not None:
+                    break
+    return _trajectory(fl, ended)
+
+
+def _first_stage_turn(fl, g, stops, t_out):
+    """Vertical rise and pitch program of stage 1; returns a stop name or None."""
+    problem = fl.problem
+    if g.program == "vertical" or _flight_path_angle(problem, fl.x) < 89.999:
+        return None
+    kind = "vertical" if problem.model == "round" else "along"
+    if g.program == "pitch_table":
+        rise_end = min(g.pitch_table[0][0], t_out)
+        ended = fl.segment("vertical_rise", 0, kind, g.throttle, rise_end, True, stops)
+        if ended is None and t_out > fl.t:
+            end = min(g.pitch_table[-1][0], t_out)
+            ended = fl.segment("pitch_program", 0, "pitch_table", g.throttle, end - fl.t,
+                               stops=stops)
+        return ended
+    rise = stops + (_Stop("pitchover", "air_speed", g.pitchover_speed, 1),)
+    ended = fl.segment("vertical_rise", 0, kind, g.throttle, t_out - fl.t, True, rise)
+    if ended != "pitchover":
+        return ended
+    if g.program == "gravity_turn":
+        fl.x = pitch_over(problem, fl.x, g.pitchover_angle)
+        return None
+    w = [g.throttle, math.pi / 2, math.radians(g.pitch_rate), fl.t]
+    dur = min(g.pitch_duration, t_out - fl.t)
+    return fl.segment("pitch_over", 0, "pitch_rate", w, dur, stops=stops)
+
+
+def _flight_path_angle(problem, x):
+    if problem.model == "flat":
+        return math.degrees(x[1])
+    out = model_for(problem).f(t=0, x=x, u=[0, 0, 0, 1], p=stage_parameters(problem, 0))
+    speed = float(out["air_speed"])
+    return 90.0 if speed < 1e-2 else math.degrees(float(out["flight_path_angle"]))
+
+
+def _trajectory(fl, ended):
+    ts = np.concatenate([c[0] for c in fl.chunks])
+    keys = fl.chunks[0][1].keys()
+    series = {k: np.concatenate([c[1][k] for c in fl.chunks]) for k in keys}
+    phase = np.concatenate([np.full(len(c[0]), i) for i, c in enumerate(fl.chunks)])
+    problem = fl.problem
+    x0 = initial_state(problem)
+    if problem.model == "flat":
+        speed = series["V"]
+        v0_rel = speed[0]
+        rotation = 0.0
+    else:
+        speed = series["speed"]
+        v0_rel = series["air_speed"][0]
+        rotation = float(np.linalg.norm(x0[3:6])) - v0_rel
+    loss = fl.loss
+    budget = LossBudget(
+        ideal=float(loss[0]),
+        gravity=float(loss[1]),
+        drag=float(loss[2]),
+        steering=float(loss[3] + _kick_speed_change(fl, speed)),
+        rotation=rotation,
+        achieved=float(speed[-1] - v0_rel),
+    )
+    message = {None: "burn-out", "stop_altitude": "reached stop altitude",
+               "ground_impact": "ground impact"}[ended]
+    return Trajectory(problem.model, ts, series, phase, tuple(fl.phase_names), tuple(fl.events),
+                      budget, True, message)
+
+
+def _kick_speed_change(fl, speed):
+    """Inertial speed lost at instantaneous kicks (round model), counted as steering loss."""
+    ends = np.cumsum([len(c[0]) for c in fl.chunks])
+    jumps = [speed[e - 1] - speed[e] for e in ends[:-1]]
+    return float(np.sum(jumps)) if fl.problem.model == "round" else 0.0

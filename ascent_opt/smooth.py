@@ -1,0 +1,38 @@
+"""Smooth (C-infinity), finite building blocks for models the NLP sees.
+
+Every function accepts floats, numpy arrays or CasADi symbols (SX/MX/DM) and
+never branches on its input, so the same expression serves the simulator and
+the optimizer.
+"""
+
+import casadi as ca
+
+
+def smooth_abs(x, eps):
+    """``sqrt(x^2 + eps^2)``: C-infinity ``|x|``, equal to ``eps`` at 0 (eps > 0)."""
+    return ca.sqrt(x * x + eps * eps)
+
+
+def smooth_max(a, b, width):
+    """C-infinity ``max(a, b)`` with a blend of about ``width`` (same units as a, b)."""
+    return 0.5 * (a + b + smooth_abs(a - b, width))
+
+
+def smooth_min(a, b, width):
+    """C-infinity ``min(a, b)`` with a blend of about ``width``."""
+    return 0.5 * (a + b - smooth_abs(a - b, width))
+
+
+def smooth_clip(x, lo, hi, width):
+    """C-infinity clamp of x into about [lo, hi]; exact (to ~width^2) well inside."""
+    return smooth_min(smooth_max(x, lo, width), hi, width)
+
+
+def safe_norm(v, eps):
+    """Euclidean norm ``sqrt(v.v + eps^2)`` of a CasADi/numpy vector, finite and smooth at 0."""
+    return ca.sqrt(ca.sumsqr(v) + eps * eps)
+
+
+def inv_speed(speed, eps):
+    """Regularized ``1/V``: ``V / (V^2 + eps^2)``; equals 1/V to rel. (eps/V)^2, 0 at V = 0."""
+    return speed / (speed * speed + eps * eps)
