@@ -297,7 +297,7 @@ def _vehicle(table):
         else:
             built.append(_build(Stage, st, where))
     rest = {k: v for k, v in table.items() if k != "stages"}
-    _check_keys(Vehicle, rest, "[vehicle]")
+    _check_keys(Vehicle, {**rest, "stages": built}, "[vehicle]")
     return Vehicle(stages=tuple(built), **rest)
 
 

@@ -27,6 +27,7 @@ from .smooth import safe_norm
 from .trajectory import Event, Trajectory
 
 N_GRID = 201  # output points per segment
+CONTROL_SAMPLES = 8  # samples per control-node interval when re-flying optimal controls
 TOL = 1e-10  # CVODES relative and absolute tolerance (states scaled to order one)
 
 
@@ -96,18 +97,31 @@ def pitch_over(problem: Problem, x, angle_deg):
 
 # ---------------------------------------------------------------- steering laws
 
-#: Number of law parameters w (w[0] is always the throttle).
+#: Number of law parameters w (w[0] is the throttle, except for "controls").
 LAW_SIZES = {"along": 1, "vertical": 1, "pitch_rate": 4, "pitch_table": 1}
 
 
-def _law(model, kind, t, x, w, pitch_table):
+def _law_size(model, kind, table):
+    if kind in ("controls", "attitude"):
+        return 2 + model.nu * len(table)
+    return LAW_SIZES[kind]
+
+
+def _law(model, kind, t, x, w, table):
     """Controls u(t, x) of a steering law, as an SX expression.
 
     along: thrust along the air-relative velocity (gravity turn); vertical: thrust
     along the local vertical; pitch_rate: pitch theta = w1 - w2 (t - w3);
-    pitch_table: pitch interpolated from (t, theta deg) rows. Pitch programs are
-    flat-model only.
+    pitch_table: pitch interpolated from ``table`` rows (t, theta deg), flat model;
+    controls: every control interpolated linearly in the phase's normalized time
+    tau = (t - w0) / w1 through node values w[2:] on the grid ``table``;
+    attitude (flat model): the same for throttle and pitch theta, alpha = theta - gamma.
     """
+    if kind in ("controls", "attitude"):
+        interp = ca.interpolant("u_nodes", "linear", [list(table)], model.nu)
+        u = interp((t - w[0]) / w[1], w[2:])
+        return u if kind == "controls" else ca.vertcat(u[0], u[1] - x[1])
+    pitch_table = table
     if model.kind == "flat":
         gam = x[1]
         if kind in ("along", "vertical"):
@@ -137,18 +151,18 @@ class _Integrators:
 
 
 @lru_cache(maxsize=64)
-def _integrators(model, kind, pitch_table=()):
+def _integrators(model, kind, table=()):
     """CVODES integrators of ``x' = f(t, x, law(t, x, w), p)`` plus the loss quadratures.
 
     Parameters of the integrators: ``[t0, dt, scale (nx), p, w]``; the state is
     ``z = x / scale`` and time ``t = t0 + tau dt`` with tau in [0, 1].
     """
-    nx, npar, nw = model.nx, len(model.parameters), LAW_SIZES[kind]
+    nx, npar, nw = model.nx, len(model.parameters), _law_size(model, kind, table)
     tau, t0, dt = ca.SX.sym("tau"), ca.SX.sym("t0"), ca.SX.sym("dt")
     z, s = ca.SX.sym("z", nx), ca.SX.sym("s", nx)
     p, w = ca.SX.sym("p", npar), ca.SX.sym("w", nw)
     t, x = t0 + tau * dt, s * z
-    res = model.f(t=t, x=x, u=_law(model, kind, t, x, w, pitch_table), p=p)
+    res = model.f(t=t, x=x, u=_law(model, kind, t, x, w, table), p=p)
     dae = {
         "t": tau,
         "x": z,
@@ -160,7 +174,7 @@ def _integrators(model, kind, pitch_table=()):
     grid = ca.integrator("grid", "cvodes", dae, 0.0, np.linspace(0, 1, N_GRID), opts)
     step = ca.integrator("step", "cvodes", dae, 0.0, 1.0, opts)
     ts, xs = ca.SX.sym("t"), ca.SX.sym("x", nx)
-    controls = ca.Function("u", [ts, xs, w], [_law(model, kind, ts, xs, w, pitch_table)])
+    controls = ca.Function("u", [ts, xs, w], [_law(model, kind, ts, xs, w, table)])
     return _Integrators(grid, step, controls)
 
 
@@ -189,11 +203,12 @@ class _Flight:
     events: list = field(default_factory=list)
     phase_names: list = field(default_factory=list)
 
-    def segment(self, name, stage, kind, w, duration, vertical=False, stops=()):
+    def segment(self, name, stage, kind, w, duration, vertical=False, stops=(), table=()):
         """Fly one segment; return the name of the stop that ended it, or None."""
         problem = self.problem
         model = model_for(problem, stage)
-        table = problem.guidance.pitch_table if kind == "pitch_table" else ()
+        if kind == "pitch_table":
+            table = problem.guidance.pitch_table
         integ = _integrators(model, kind, table)
         p = stage_parameters(problem, stage, vertical)
         scale = state_scale(problem)
@@ -332,6 +347,38 @@ def _first_stage_turn(fl, g, stops, t_out):
     w = [g.throttle, math.pi / 2, math.radians(g.pitch_rate), fl.t]
     dur = min(g.pitch_duration, t_out - fl.t)
     return fl.segment("pitch_over", 0, "pitch_rate", w, dur, stops=stops)
+
+
+def fly_controls(solution) -> Trajectory:
+    """Re-fly an optimizer solution open loop with CVODES, from the initial state.
+
+    The throttle and steering follow the transcription's own control interpolant,
+    sampled finely; phase durations, the pitch-over kick and staging drops are the
+    solution's. Free steering is flown as the pitch attitude theta = gamma + alpha
+    of the nodes (as a vehicle flies a pitch program): holding alpha instead would
+    make the re-flight diverge from gamma's unstable near-vertical dynamics.
+    """
+    problem = solution.problem
+    fl = _Flight(problem, 0.0, initial_state(problem))
+    method = solution.method
+    n_fine = CONTROL_SAMPLES * (len(method.control_tau) - 1) + 1
+    tau = np.linspace(0.0, 1.0, n_fine)
+    model = model_for(problem)
+    for ph, res in zip(solution.plan, solution.phases, strict=True):
+        T = float(res.time[-1] - res.time[0])
+        U = np.vstack([res.controls[n] for n in names(model.controls)])
+        kind = "controls"
+        if ph.steer and model.kind == "flat":
+            kind = "attitude"
+            U = U.copy()
+            U[1] += res.point_states["gamma"]
+        u_fine = method.interpolate_controls(tau, U)
+        w = np.concatenate([[fl.t, T], u_fine.ravel(order="F")])
+        fl.segment(ph.name, ph.stage, kind, w, T, ph.vertical, table=tuple(tau))
+        if ph.kick_after:
+            fl.x = pitch_over(problem, fl.x, solution.pitchover_angle)
+        fl.x[-1] -= ph.drop_after
+    return _trajectory(fl, None)
 
 
 def _flight_path_angle(problem, x):

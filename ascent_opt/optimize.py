@@ -1,0 +1,641 @@
+"""Optimal ascent by direct collocation of the model Functions, solved by IPOPT.
+
+The problem (:class:`~ascent_opt.problem.Problem`) says *what*; a transcription
+(:class:`~ascent_opt.transcription.HermiteSimpson` or
+:class:`~ascent_opt.transcription.Radau`) says *how*. The phases follow the
+flight: an optional vertical rise ending at the pitch-over speed V_po (a
+static parameter), the pitch-over kick delta (static parameter, gravity-turn
+mode), one burn per stage (the last one ending on the target), coasts between
+stages. Within a phase the decision variables are the states at the nodes, the
+throttle (when the stage can throttle) and, in free steering, the thrust angle.
+
+Every quantity IPOPT sees is scaled to order one here, from physical
+references and the simulated initial guess; the user never sees a scale.
+"""
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import casadi as ca
+import numpy as np
+
+from . import simulate as sim
+from .problem import Problem, parse_objective
+from .signals import names
+from .transcription import HermiteSimpson, Radau
+
+DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes"}
+
+
+# ---------------------------------------------------------------- phase plan
+
+
+@dataclass(frozen=True)
+class PhasePlan:
+    """One phase of the NLP (internal, but printed in solutions)."""
+
+    name: str
+    stage: int
+    vertical: bool = False  # flight-path angle held at 90 deg
+    steer: bool = False  # thrust angle is a decision variable
+    throttle: tuple = (1.0, 1.0)
+    coast: bool = False
+    duration: float | None = None  # fixed duration (s), else free
+    end_mass: float | None = None  # fixed end mass (propellant depleted)
+    min_mass: float = 0.0
+    ends_at_pitchover: bool = False
+    kick_after: bool = False
+    drop_after: float = 0.0  # mass dropped after the phase (kg)
+
+
+def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
+    """The phase sequence of ``problem`` for a steering mode (default: the problem's)."""
+    if problem.model != "flat":
+        raise NotImplementedError("the optimizer handles the flat model; round Earth comes next")
+    steering = steering or problem.steering
+    veh = problem.vehicle
+    ini = problem.initial
+    vertical_start = ini.flight_path_angle >= 90.0 - 1e-9
+    phases = []
+    if steering != "vertical" and vertical_start and (steering == "gravity_turn" or ini.speed == 0):
+        phases.append(PhasePlan("vertical_rise", 0, vertical=True,
+                                throttle=_throttle(veh.stages[0]),
+                                min_mass=veh.mass_at_ignition(0) - veh.stages[0].propellant_mass,
+                                ends_at_pitchover=True, kick_after=steering == "gravity_turn"))
+    for k, stage in enumerate(veh.stages):
+        last = k == len(veh.stages) - 1
+        burnout_mass = veh.mass_at_ignition(k) - stage.propellant_mass
+        name = {"vertical": "vertical", "gravity_turn": "gravity_turn", "free": "burn"}[steering]
+        phases.append(PhasePlan(
+            f"{name}_{stage.name}", k, vertical=steering == "vertical",
+            steer=steering == "free", throttle=_throttle(stage),
+            end_mass=None if last else burnout_mass, min_mass=burnout_mass,
+            drop_after=0.0 if last else stage.dry_mass))
+        if not last and stage.coast_after > 0:
+            phases.append(PhasePlan(f"coast_{stage.name}", k + 1, vertical=steering == "vertical",
+                                    throttle=(0.0, 0.0), coast=True, duration=stage.coast_after,
+                                    min_mass=0.0))
+    return tuple(phases)
+
+
+def _throttle(stage):
+    return (stage.min_throttle, 1.0)
+
+
+# ---------------------------------------------------------------- results
+
+
+@dataclass(frozen=True)
+class PhaseResult:
+    """One solved phase: node times (s) and named series (SI)."""
+
+    name: str
+    time: np.ndarray  # state nodes
+    states: dict
+    control_time: np.ndarray
+    controls: dict
+    point_time: np.ndarray  # where dynamics and path limits are enforced
+    point_states: dict  # states at point_time
+    outputs: dict  # model outputs at point_time
+    costates: dict | None = None  # at point_time (Radau only)
+    hamiltonian: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A solved (or failed) optimal ascent. Failure is data: read ``status``, ``diagnosis``."""
+
+    problem: Problem
+    method: object
+    steering: str
+    success: bool
+    status: str
+    iterations: int
+    objective: float  # in the unit of the objective quantity, sign as stated
+    build_seconds: float
+    solve_seconds: float
+    phases: tuple
+    plan: tuple
+    pitchover_speed: float | None
+    pitchover_angle: float | None  # deg
+    losses: object  # LossBudget from the collocation quadrature
+    diagnosis: tuple = ()
+    resimulation: object = None  # Trajectory re-flown with the optimal controls
+    resim_final_error: dict = field(default_factory=dict)
+    resim_max_path_violation: float = math.nan
+    raw: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def final(self):
+        """Final state by name (SI)."""
+        last = self.phases[-1]
+        return {k: float(v[-1]) for k, v in last.states.items()}
+
+    @property
+    def final_time(self):
+        return float(self.phases[-1].time[-1])
+
+    def series(self, name):
+        """``(time, values)`` of a state, control or output over all phases."""
+        ts, vs = [], []
+        for ph in self.phases:
+            for t_key, src in (("time", ph.states), ("control_time", ph.controls),
+                               ("point_time", ph.outputs)):
+                if name in src:
+                    ts.append(getattr(ph, t_key))
+                    vs.append(src[name])
+                    break
+        if not ts:
+            raise KeyError(f"no series {name!r}")
+        return np.concatenate(ts), np.concatenate(vs)
+
+    def summary(self):
+        """Headline numbers as a plain dict (SI units), CLI ``--json`` keys."""
+        tq, q = self.series("dynamic_pressure")
+        tn, n = self.series("load_factor")
+        f = self.final
+        d = {
+            "success": bool(self.success),
+            "status": self.status,
+            "iterations": int(self.iterations),
+            "objective": float(self.objective),
+            "objective_name": self.problem.objective,
+            "method": repr(self.method),
+            "steering": self.steering,
+            "build_seconds": self.build_seconds,
+            "solve_seconds": self.solve_seconds,
+            "final_time": self.final_time,
+            "final_mass": f["m"],
+            "final_altitude": f["h"],
+            "final_speed": f["V"],
+            "final_flight_path_angle": f["gamma"],
+            "max_q": float(np.max(q)),
+            "max_q_time": float(tq[np.argmax(q)]),
+            "max_load_factor": float(np.max(n)),
+            "max_load_factor_time": float(tn[np.argmax(n)]),
+            "pitchover_speed": self.pitchover_speed,
+            "pitchover_angle": self.pitchover_angle,
+            "losses": self.losses.as_dict(),
+            "resim_final_error": self.resim_final_error,
+            "resim_max_path_violation": self.resim_max_path_violation,
+            "diagnosis": list(self.diagnosis),
+        }
+        return d
+
+
+class SolveError(RuntimeError):
+    """Raised by :func:`solve` with ``raise_on_failure=True``; ``.solution`` holds the data."""
+
+    def __init__(self, solution):
+        super().__init__(f"IPOPT: {solution.status}; " + "; ".join(solution.diagnosis))
+        self.solution = solution
+
+
+# ---------------------------------------------------------------- NLP assembly
+
+
+class _Vars:
+    """Decision variables, scaled: physical = scale * z (internal)."""
+
+    def __init__(self):
+        self.z, self.lb, self.ub, self.x0, self.s = [], [], [], [], []
+
+    def add(self, shape, lb, ub, x0, scale):
+        n = int(np.prod(shape))
+        z = ca.SX.sym(f"z{len(self.z)}", *shape)
+        scale = np.broadcast_to(np.asarray(scale, float).reshape(-1, 1) if len(shape) == 2
+                                else np.asarray(scale, float), shape)
+        for arr, val in ((self.lb, lb), (self.ub, ub), (self.x0, x0)):
+            arr.append((np.broadcast_to(np.asarray(val, float).reshape(-1, 1) if len(shape) == 2
+                                        and np.ndim(val) == 1 else np.asarray(val, float), shape)
+                        / scale).ravel(order="F"))
+        self.z.append(ca.vec(z))
+        self.s.append(scale.ravel(order="F"))
+        return ca.DM(scale) * z if n > 1 else float(scale.ravel()[0]) * z
+
+    def vector(self):
+        return (ca.vertcat(*self.z), np.concatenate(self.lb), np.concatenate(self.ub),
+                np.concatenate(self.x0))
+
+
+class _Cons:
+    """Constraints with bounds and a name per block, for diagnosis (internal)."""
+
+    def __init__(self):
+        self.g, self.lb, self.ub, self.blocks = [], [], [], []
+        self.n = 0
+
+    def add(self, name, expr, lb, ub, scale=1.0, times=None, unit=""):
+        expr = ca.vec(expr)
+        n = expr.numel()
+        self.g.append(expr)
+        self.lb.append(np.broadcast_to(np.asarray(lb, float), (n,)).copy())
+        self.ub.append(np.broadcast_to(np.asarray(ub, float), (n,)).copy())
+        self.blocks.append((name, slice(self.n, self.n + n), scale, times, unit))
+        self.n += n
+
+
+def _ca_vec(x):
+    return x
+
+
+@dataclass
+class _Built:
+    nlp: dict
+    lbx: np.ndarray
+    ubx: np.ndarray
+    x0: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    cons: _Cons
+    extract: ca.Function
+    extract_names: list
+    obj_scale: float
+    obj_sign: float
+    defect_blocks: list  # (phase index, slice into g, state scale, weights)
+
+
+def _guess(problem, plan, steering):
+    """Simulated gravity turn cut into the phases of ``plan``: list of (t, states) per phase."""
+    g = problem.guidance
+    program = "vertical" if steering == "vertical" else "gravity_turn"
+    speed = g.pitchover_speed
+    if not any(p.ends_at_pitchover for p in plan):
+        speed = problem.initial.speed  # no rise phase: turn at once
+    lo, hi = problem.pitchover_speed_bounds
+    if any(p.ends_at_pitchover for p in plan):
+        speed = min(max(speed, lo, problem.initial.speed + 1e-3), hi)
+    guidance = replace(g, program=program, pitchover_speed=speed)
+    traj = sim.simulate(problem, guidance)
+    t_po = traj.event_time("pitchover")
+    burnouts = [e.time for e in traj.events if e.name == "burnout"]
+    out, t = [], 0.0
+    for ph in plan:
+        if ph.ends_at_pitchover:
+            t1 = t_po if t_po is not None else 1.0
+        elif ph.coast:
+            t1 = t + ph.duration
+        else:
+            t1 = burnouts[ph.stage] if ph.stage < len(burnouts) else traj.time[-1]
+        t1 = max(t1, t + 1e-3 * max(traj.time[-1], 1e-9))
+        out.append(_window(traj, t, t1, after_jump=ph.kick_after is False))
+        t = t1
+    return traj, out, t_po
+
+
+def _window(traj, t0, t1, after_jump=True):
+    """Times and state arrays of ``traj`` restricted to [t0, t1] (a guess for one phase)."""
+    ts = traj.time
+    lo = np.searchsorted(ts, t0, side="right" if after_jump else "left") - 1
+    lo = max(lo, 0)
+    hi = min(np.searchsorted(ts, t1, side="right"), len(ts))
+    idx = np.arange(lo, max(hi, lo + 1))
+    if len(idx) < 2:
+        idx = np.array([max(len(ts) - 2, 0), len(ts) - 1])
+    return ts[idx], idx
+
+
+def build(problem: Problem, method, steering=None, guess=None):
+    """Assemble the NLP (no solve). Returns the internal build and its plan."""
+    steering = steering or problem.steering
+    plan = plan_phases(problem, steering)
+    model = sim.model_for(problem, 0)
+    nx = model.nx
+    iV, igam, ih, im = (model.index(n) for n in ("V", "gamma", "h", "m"))
+    g0 = problem.earth.g0
+    c = problem.vehicle.stages[0].isp_vac * g0
+    lim = problem.limits
+    amax = math.radians(lim.max_angle_of_attack)
+    V, C = _Vars(), _Cons()
+
+    traj, guesses, t_po = guess if guess is not None else _guess(problem, plan, steering)
+    phys = sim.state_scale(problem)
+    x_all = np.vstack([traj[n] for n in names(model.states)])
+    scale = np.maximum(np.max(np.abs(x_all), axis=1), 1e-2 * phys)
+    scale[igam] = 1.0
+    t_total_guess = max(traj.time[-1], 1e-9)
+
+    # static parameters
+    has_rise = any(p.ends_at_pitchover for p in plan)
+    kick = any(p.kick_after for p in plan)
+    v_po = delta = None
+    if has_rise:
+        lo, hi = problem.pitchover_speed_bounds
+        lo = max(lo, problem.initial.speed + 1e-3)
+        v0 = traj.sample("V", t_po) if t_po is not None else lo
+        v_po = V.add((1,), lo, max(hi, lo), min(max(v0, lo), hi), scale[iV])
+    if kick:
+        lo, hi = (math.radians(a) for a in problem.pitchover_angle_bounds)
+        d0 = math.radians(problem.guidance.pitchover_angle)
+        delta = V.add((1,), lo, hi, min(max(d0, lo), hi), 1.0)
+
+    x_init = sim.initial_state(problem)
+    t_start = 0.0
+    prev_end = None
+    results_meta = []
+    quad_terms = {k: 0 for k in ("ideal_rate", "gravity_loss_rate", "drag_loss_rate",
+                                 "steering_loss_rate")}
+    defect_blocks = []
+    dur_total = 0
+    for i, ph in enumerate(plan):
+        tr_t, idx = guesses[i]
+        mdl = sim.model_for(problem, ph.stage)
+        p = sim.stage_parameters(problem, ph.stage, ph.vertical)
+        t_ref = max(tr_t[-1] - tr_t[0], 1e-3 * t_total_guess)
+        if ph.duration is not None:
+            T = ph.duration
+        else:
+            T = V.add((1,), 1e-4 * t_ref, problem.max_time, t_ref, t_ref)
+        tau_x, tau_u = method.state_tau, method.control_tau
+        # state guess
+        xg = np.vstack([np.interp(tr_t[0] + tau_x * (tr_t[-1] - tr_t[0]), tr_t,
+                                  traj[n][idx]) for n in names(mdl.states)])
+        m_start = problem.vehicle.mass_at_ignition(ph.stage) if i == 0 else -np.inf
+        lbx = np.full(nx, -np.inf)
+        ubx = np.full(nx, np.inf)
+        lbx[iV] = 0.0
+        lbx[igam], ubx[igam] = -math.pi / 2, math.pi / 2
+        lbx[ih] = min(0.0, problem.initial.altitude)
+        lbx[im] = ph.min_mass
+        ubx[im] = problem.vehicle.mass_at_ignition(ph.stage)
+        del m_start
+        X = V.add((nx, len(tau_x)), lbx, ubx, np.clip(xg, lbx[:, None], ubx[:, None]), scale)
+        # controls
+        nu_pts = len(tau_u)
+        parts = []
+        lo, hi = ph.throttle
+        if hi > lo:
+            eta = V.add((1, nu_pts), lo, hi, np.clip(problem.guidance.throttle, lo, hi), 1.0)
+        else:
+            eta = ca.DM.ones(1, nu_pts) * lo
+        parts.append(eta)
+        if ph.steer:
+            alpha = V.add((1, nu_pts), -amax, amax, 0.0, 1.0)
+        else:
+            alpha = ca.DM.zeros(1, nu_pts)
+        parts.append(alpha)
+        U = ca.vertcat(*parts)
+        t0_phase = t_start
+
+        def evaluate(xs, us, _t0=t0_phase, _T=T, _p=p, _mdl=mdl):
+            n = xs.shape[1]
+            res = _mdl.f.map(n)(ca.DM.zeros(1, n), xs, us, ca.repmat(ca.DM(_p), 1, n))
+            return dict(zip(_mdl.f.name_out(), res, strict=True))
+
+        disc = method.discretize(X, U, T, evaluate)
+        C.add(f"dynamics ({ph.name})", disc.defects / ca.DM(scale), 0.0, 0.0)
+        defect_blocks.append((i, C.blocks[-1][1], scale))
+        # path limits at the collocation points
+        t_pts = t0_phase + disc.points_tau * T
+        for out_name, limit, label, unit, unit_scale in (
+            ("dynamic_pressure", lim.max_dynamic_pressure, "q exceeds max_dynamic_pressure",
+             "kPa", 1e3),
+            ("load_factor", lim.max_load_factor, "load factor exceeds max_load_factor", "g", 1.0),
+            ("load_factor_axial", lim.max_axial_load_factor,
+             "axial load factor exceeds max_axial_load_factor", "g", 1.0),
+        ):
+            if math.isfinite(limit) and not ph.coast:
+                C.add(label, disc.rates[out_name] / limit, -np.inf, 1.0,
+                      scale=limit / unit_scale, times=t_pts, unit=unit)
+        if math.isfinite(lim.max_q_alpha) and ph.steer:
+            C.add("q alpha exceeds max_q_alpha", disc.rates["q_alpha"] / lim.max_q_alpha,
+                  -1.0, 1.0, scale=lim.max_q_alpha, times=t_pts, unit="Pa rad")
+        for k in quad_terms:
+            quad_terms[k] = quad_terms[k] + T * ca.mtimes(disc.rates[k], ca.DM(disc.weights))
+        # linkage
+        x_first, x_last = X[:, 0], X[:, -1]
+        if prev_end is None:
+            C.add("initial state", (x_first - x_init) / scale, 0.0, 0.0)
+        else:
+            prev_ph, prev_x = plan[i - 1], prev_end
+            jump = ca.DM.zeros(nx)
+            jump[im] = -prev_ph.drop_after
+            link = x_first - prev_x - jump
+            if prev_ph.kick_after:
+                link[igam] = x_first[igam] - (prev_x[igam] - delta)
+            C.add(f"continuity into {ph.name}", link / scale, 0.0, 0.0)
+        if ph.ends_at_pitchover:
+            C.add("pitch-over speed", (x_last[iV] - v_po) / scale[iV], 0.0, 0.0)
+        if ph.end_mass is not None:
+            C.add(f"burn-out mass ({ph.name})", (x_last[im] - ph.end_mass) / scale[im], 0.0, 0.0)
+        prev_end = x_last
+        results_meta.append((ph, X, U, T, disc, t0_phase))
+        t_start = t_start + T
+        dur_total = dur_total + T
+
+    C.add("total time exceeds max_time", dur_total / problem.max_time, 0.0, 1.0,
+          scale=problem.max_time, unit="s")
+    tg = problem.target
+    x_end = prev_end
+    if tg.altitude is not None:
+        C.add("final altitude misses target.altitude", (x_end[ih] - tg.altitude) / scale[ih],
+              0.0, 0.0, scale=scale[ih], unit="m")
+    if tg.speed is not None:
+        C.add("final speed misses target.speed", (x_end[iV] - tg.speed) / scale[iV], 0.0, 0.0,
+              scale=scale[iV], unit="m/s")
+    if tg.flight_path_angle is not None:
+        C.add("final flight-path angle misses target", x_end[igam]
+              - math.radians(tg.flight_path_angle), 0.0, 0.0, scale=180 / math.pi, unit="deg")
+
+    sense, qty = parse_objective(problem.objective)
+    losses = quad_terms["gravity_loss_rate"] + quad_terms["drag_loss_rate"] + \
+        quad_terms["steering_loss_rate"]
+    quantity, qscale = {
+        "final_mass": (x_end[im], problem.vehicle.liftoff_mass),
+        "final_speed": (x_end[iV], c),
+        "final_altitude": (x_end[ih], scale[ih]),
+        "final_time": (dur_total, t_total_guess),
+        "total_loss": (losses, c),
+    }[qty]
+    sign = -1.0 if sense == "maximize" else 1.0
+    J = sign * quantity / qscale
+
+    z, lbx, ubx, x0 = V.vector()
+    extract_items = {"objective": quantity, "v_po": v_po if v_po is not None else 0,
+                     "delta": delta if delta is not None else 0}
+    for k, v in quad_terms.items():
+        extract_items[k] = v
+    for i, (_ph, X, U, T, disc, t0) in enumerate(results_meta):
+        extract_items[f"X{i}"] = X
+        extract_items[f"U{i}"] = U
+        extract_items[f"T{i}"] = T
+        extract_items[f"t0{i}"] = t0
+        extract_items[f"PX{i}"] = disc.points_x
+        for k, v in disc.rates.items():
+            if k != "xdot":
+                extract_items[f"R{i}:{k}"] = v
+    keys = list(extract_items)
+    extract = ca.Function("extract", [z], [ca.DM(v) if isinstance(v, (int, float)) else v
+                                           for v in extract_items.values()], ["z"], keys)
+    g = ca.vertcat(*C.g)
+    built = _Built({"x": z, "f": J, "g": g}, lbx, ubx, x0, np.concatenate(C.lb),
+                   np.concatenate(C.ub), C, extract, keys, qscale, sign, defect_blocks)
+    return built, plan, traj
+
+
+def solve(problem: Problem, method=None, steering=None, *, ipopt=None, warm_start=None,
+          raise_on_failure=False, resimulate=True, log_file=None):
+    """Solve the optimal ascent of ``problem``.
+
+    Parameters
+    ----------
+    method : HermiteSimpson or Radau
+        Transcription (default ``Radau(20, 4)``).
+    steering : str
+        Override ``problem.steering``: ``gravity_turn``, ``free`` or ``vertical``.
+    ipopt : dict
+        IPOPT options merged over the defaults (tol 1e-8).
+    warm_start : Solution
+        An earlier solution of a problem with the same phases, used as the guess.
+    log_file : str
+        Write IPOPT's log to this file (nothing is printed on stdout).
+
+    Returns
+    -------
+    Solution
+        ``success`` only if IPOPT converged; otherwise ``status`` and ``diagnosis``.
+    """
+    method = method or Radau(20, 4)
+    steering = steering or problem.steering
+    t0 = time.perf_counter()
+    guess = _guess_from_solution(problem, warm_start, steering) if warm_start else None
+    built, plan, traj = build(problem, method, steering, guess)
+    opts = dict(DEFAULT_IPOPT)
+    if log_file:
+        opts.update({"output_file": str(log_file), "file_print_level": 5})
+    opts.update(ipopt or {})
+    solver = ca.nlpsol("ascent", "ipopt", built.nlp, {"ipopt": opts, "print_time": False,
+                                                        "error_on_fail": False})
+    build_s = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    res = solver(x0=built.x0, lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg)
+    solve_s = time.perf_counter() - t1
+    stats = solver.stats()
+    status = stats.get("return_status", "unknown")
+    success = bool(stats.get("success", False)) and status in (
+        "Solve_Succeeded", "Solved_To_Acceptable_Level")
+    sol = _solution(problem, method, steering, plan, built, res, status, success,
+                    int(stats.get("iter_count", -1)), build_s, solve_s)
+    if resimulate:
+        sol = _with_resimulation(sol)
+    if not success and raise_on_failure:
+        raise SolveError(sol)
+    return sol
+
+
+def _solution(problem, method, steering, plan, built, res, status, success, iters, build_s,
+              solve_s):
+    from .losses import LossBudget
+
+    z = np.asarray(res["x"]).ravel()
+    vals = built.extract(z=z)
+    val = {k: np.asarray(vals[k]) for k in built.extract_names}
+    model = sim.model_for(problem, 0)
+    state_names = names(model.states)
+    control_names = names(model.controls)
+    lam = np.asarray(res["lam_g"]).ravel()
+    phases = []
+    for i, ph in enumerate(plan):
+        T = float(val[f"T{i}"].ravel()[0])
+        t0 = float(val[f"t0{i}"].ravel()[0])
+        X, U = val[f"X{i}"], val[f"U{i}"]
+        t_pts = t0 + method.control_tau * T
+        outputs = {k.split(":", 1)[1]: val[k].ravel() for k in built.extract_names
+                   if k.startswith(f"R{i}:")}
+        costates = ham = None
+        if isinstance(method, Radau):
+            _, sl, scale = built.defect_blocks[i]
+            nu = lam[sl].reshape(model.nx, -1, order="F")
+            w = np.tile(method._B, method.segments)
+            # lambda_i = nu_i / (scale w_i) in objective units; J was divided by obj_scale
+            lam_phys = -nu / (scale[:, None] * w[None, :]) * built.obj_scale * built.obj_sign
+            costates = {n: lam_phys[j] for j, n in enumerate(state_names)}
+            xdot = np.asarray(_xdot(problem, ph, val[f"PX{i}"], U))
+            ham = np.sum(lam_phys * xdot, axis=0)
+        phases.append(PhaseResult(
+            ph.name, t0 + method.state_tau * T, {n: X[j] for j, n in enumerate(state_names)},
+            t_pts, {n: U[j] for j, n in enumerate(control_names)}, t_pts,
+            {n: val[f"PX{i}"][j] for j, n in enumerate(state_names)}, outputs, costates, ham))
+    q = {k: float(val[k].ravel()[0]) for k in ("ideal_rate", "gravity_loss_rate",
+                                                "drag_loss_rate", "steering_loss_rate")}
+    first, last = phases[0].states, phases[-1].states
+    losses = LossBudget(q["ideal_rate"], q["gravity_loss_rate"], q["drag_loss_rate"],
+                        q["steering_loss_rate"], 0.0, float(last["V"][-1] - first["V"][0]))
+    has_rise = any(p.ends_at_pitchover for p in plan)
+    kick = any(p.kick_after for p in plan)
+    diagnosis = () if success else _diagnose(built, np.asarray(res["g"]).ravel(), z)
+    return Solution(
+        problem, method, steering, success, status, iters, float(val["objective"].ravel()[0]),
+        build_s, solve_s, tuple(phases), plan,
+        float(val["v_po"].ravel()[0]) if has_rise else None,
+        math.degrees(float(val["delta"].ravel()[0])) if kick else None,
+        losses, diagnosis, raw={"z": z, "lam_g": lam})
+
+
+def _xdot(problem, ph, X, U):
+    mdl = sim.model_for(problem, ph.stage)
+    p = sim.stage_parameters(problem, ph.stage, ph.vertical)
+    n = X.shape[1]
+    return mdl.f.map(n)(np.zeros((1, n)), X, U, np.tile(p[:, None], (1, n)))[0]
+
+
+def _diagnose(built, g, z):
+    """Named constraints most violated at the last iterate, largest first."""
+    out = []
+    times = {}
+    for name, sl, scale, t_pts, unit in built.cons.blocks:
+        gv = g[sl]
+        viol = np.maximum(gv - built.ubg[sl], built.lbg[sl] - gv)
+        if viol.size == 0 or np.max(viol) <= 1e-6:
+            continue
+        k = np.flatnonzero(viol > 1e-6)
+        if t_pts is not None:
+            if name not in times:
+                times[name] = np.asarray(ca.Function("t", [built.nlp["x"]], [t_pts])(z)).ravel()
+            tt = times[name]
+            where = f" between t = {tt[k[0]]:.1f} s and {tt[k[-1]]:.1f} s"
+        else:
+            where = ""
+        amount = np.max(viol) * scale
+        out.append((amount / max(scale, 1e-300),
+                    f"{name} by {amount:.3g} {unit}{where}".replace("  ", " ")))
+    out.sort(key=lambda a: -a[0])
+    return tuple(msg for _, msg in out[:5])
+
+
+def _guess_from_solution(problem, sol, steering):
+    """A guess (trajectory + phase windows) from an earlier solution's re-simulation."""
+    if sol.resimulation is None:
+        raise ValueError("warm_start needs a solution with its re-simulation")
+    plan = plan_phases(problem, steering)
+    if len(plan) != len(sol.plan):
+        raise ValueError("warm_start solution has a different phase structure")
+    traj = sol.resimulation
+    out = []
+    for i in range(len(plan)):
+        idx = np.flatnonzero(traj.phase == i)
+        out.append((traj.time[idx], idx))
+    t_po = sol.phases[0].time[-1] if plan[0].ends_at_pitchover else None
+    return traj, out, t_po
+
+
+def _with_resimulation(sol):
+    """Re-fly the optimal controls with CVODES; record terminal miss and path violations."""
+    traj = sim.fly_controls(sol)
+    final = sol.final
+    err = {}
+    for n in ("V", "gamma", "h", "range", "m"):
+        err[n] = float(traj[n][-1] - final[n])
+    lim = sol.problem.limits
+    worst = -np.inf
+    for out_name, limit in (("dynamic_pressure", lim.max_dynamic_pressure),
+                            ("load_factor", lim.max_load_factor),
+                            ("load_factor_axial", lim.max_axial_load_factor)):
+        if math.isfinite(limit):
+            worst = max(worst, float(np.max(traj[out_name]) / limit - 1.0))
+    return replace(sol, resimulation=traj, resim_final_error=err,
+                   resim_max_path_violation=max(worst, 0.0) if np.isfinite(worst) else 0.0)
+
+
+__all__ = ["HermiteSimpson", "Radau", "solve", "Solution", "SolveError", "plan_phases"]
