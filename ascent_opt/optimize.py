@@ -23,8 +23,13 @@ import numpy as np
 from . import simulate as sim
 from .problem import Problem, parse_objective
 from .signals import names
-from .transcription import HermiteSimpson, Radau
+from .transcription import HermiteSimpson, Radau, Trapezoidal
 
+SYM = ca.SX
+#: Weight of the sum of squared node-to-node control changes added to the scaled
+#: objective: damps the node-to-node chatter collocation shows on constrained arcs
+#: (q or load-factor limit active) at a cost below 1e-6 of the objective.
+CONTROL_SMOOTHING = 0.0
 DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes"}
 
 
@@ -203,7 +208,7 @@ class _Vars:
 
     def add(self, shape, lb, ub, x0, scale):
         n = int(np.prod(shape))
-        z = ca.SX.sym(f"z{len(self.z)}", *shape)
+        z = SYM.sym(f"z{len(self.z)}", *shape)
         scale = np.broadcast_to(np.asarray(scale, float).reshape(-1, 1) if len(shape) == 2
                                 else np.asarray(scale, float), shape)
         for arr, val in ((self.lb, lb), (self.ub, ub), (self.x0, x0)):
@@ -256,8 +261,17 @@ class _Built:
     defect_blocks: list  # (phase index, slice into g, state scale, weights)
 
 
-def _guess(problem, plan, steering):
-    """Simulated gravity turn cut into the phases of ``plan``: list of (t, states) per phase."""
+def _guess(problem, plan, steering, traj=None):
+    """A trajectory cut into the phases of ``plan``: ``(traj, [(t, indices)], t_pitchover)``.
+
+    By default the trajectory is the problem's gravity turn, simulated.
+    """
+    if traj is None:
+        traj = _guess_flight(problem, plan, steering)
+    return _cut(traj, plan)
+
+
+def _guess_flight(problem, plan, steering):
     g = problem.guidance
     program = "vertical" if steering == "vertical" else "gravity_turn"
     speed = g.pitchover_speed
@@ -266,8 +280,10 @@ def _guess(problem, plan, steering):
     lo, hi = problem.pitchover_speed_bounds
     if any(p.ends_at_pitchover for p in plan):
         speed = min(max(speed, lo, problem.initial.speed + 1e-3), hi)
-    guidance = replace(g, program=program, pitchover_speed=speed)
-    traj = sim.simulate(problem, guidance)
+    return sim.simulate(problem, replace(g, program=program, pitchover_speed=speed))
+
+
+def _cut(traj, plan):
     t_po = traj.event_time("pitchover")
     burnouts = [e.time for e in traj.events if e.name == "burnout"]
     out, t = [], 0.0
@@ -303,8 +319,6 @@ def build(problem: Problem, method, steering=None, guess=None):
     model = sim.model_for(problem, 0)
     nx = model.nx
     iV, igam, ih, im = (model.index(n) for n in ("V", "gamma", "h", "m"))
-    g0 = problem.earth.g0
-    c = problem.vehicle.stages[0].isp_vac * g0
     lim = problem.limits
     amax = math.radians(lim.max_angle_of_attack)
     V, C = _Vars(), _Cons()
@@ -338,6 +352,7 @@ def build(problem: Problem, method, steering=None, guess=None):
                                  "steering_loss_rate")}
     defect_blocks = []
     dur_total = 0
+    smoothing = 0
     for i, ph in enumerate(plan):
         tr_t, idx = guesses[i]
         mdl = sim.model_for(problem, ph.stage)
@@ -376,6 +391,9 @@ def build(problem: Problem, method, steering=None, guess=None):
             alpha = ca.DM.zeros(1, nu_pts)
         parts.append(alpha)
         U = ca.vertcat(*parts)
+        for free_u in (eta, alpha):
+            if isinstance(free_u, SYM) and nu_pts > 1:
+                smoothing = smoothing + ca.sumsqr(free_u[:, 1:] - free_u[:, :-1])
         t0_phase = t_start
 
         def evaluate(xs, us, _t0=t0_phase, _T=T, _p=p, _mdl=mdl):
@@ -443,13 +461,13 @@ def build(problem: Problem, method, steering=None, guess=None):
         quad_terms["steering_loss_rate"]
     quantity, qscale = {
         "final_mass": (x_end[im], problem.vehicle.liftoff_mass),
-        "final_speed": (x_end[iV], c),
+        "final_speed": (x_end[iV], scale[iV]),
         "final_altitude": (x_end[ih], scale[ih]),
         "final_time": (dur_total, t_total_guess),
-        "total_loss": (losses, c),
+        "total_loss": (losses, scale[iV]),
     }[qty]
     sign = -1.0 if sense == "maximize" else 1.0
-    J = sign * quantity / qscale
+    J = sign * quantity / qscale + CONTROL_SMOOTHING * smoothing
 
     z, lbx, ubx, x0 = V.vector()
     extract_items = {"objective": quantity, "v_po": v_po if v_po is not None else 0,
@@ -475,19 +493,24 @@ def build(problem: Problem, method, steering=None, guess=None):
 
 
 def solve(problem: Problem, method=None, steering=None, *, ipopt=None, warm_start=None,
-          raise_on_failure=False, resimulate=True, log_file=None):
+          continuation="auto", raise_on_failure=False, resimulate=True, log_file=None):
     """Solve the optimal ascent of ``problem``.
 
     Parameters
     ----------
     method : HermiteSimpson or Radau
-        Transcription (default ``Radau(20, 4)``).
+        Transcription (default ``HermiteSimpson(100)``).
     steering : str
         Override ``problem.steering``: ``gravity_turn``, ``free`` or ``vertical``.
     ipopt : dict
         IPOPT options merged over the defaults (tol 1e-8).
     warm_start : Solution
-        An earlier solution of a problem with the same phases, used as the guess.
+        An earlier solution (any steering mode), re-flown, is the initial guess.
+    continuation : str
+        Free steering only. ``"always"``: first solve the cheap optimal gravity
+        turn (pitch-over and throttle), then continue from it into free steering;
+        ``"auto"`` (default): solve directly and continue only if that fails;
+        ``"never"``.
     log_file : str
         Write IPOPT's log to this file (nothing is printed on stdout).
 
@@ -496,8 +519,26 @@ def solve(problem: Problem, method=None, steering=None, *, ipopt=None, warm_star
     Solution
         ``success`` only if IPOPT converged; otherwise ``status`` and ``diagnosis``.
     """
-    method = method or Radau(20, 4)
+    method = method or HermiteSimpson(100)
     steering = steering or problem.steering
+    kw = {"ipopt": ipopt, "log_file": log_file}
+    if steering == "free" and warm_start is None and continuation == "always":
+        warm_start = solve(problem, method, "gravity_turn", continuation="never", **kw)
+        if not warm_start.success:
+            warm_start = None
+    sol = _solve_once(problem, method, steering, warm_start, resimulate or steering == "free",
+                      **kw)
+    if not sol.success and steering == "free" and warm_start is None and continuation == "auto":
+        sol = solve(problem, method, steering, continuation="always", resimulate=resimulate,
+                    **kw)
+    if resimulate and sol.resimulation is None:
+        sol = _with_resimulation(sol)
+    if not sol.success and raise_on_failure:
+        raise SolveError(sol)
+    return sol
+
+
+def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, log_file=None):
     t0 = time.perf_counter()
     guess = _guess_from_solution(problem, warm_start, steering) if warm_start else None
     built, plan, traj = build(problem, method, steering, guess)
@@ -517,11 +558,7 @@ def solve(problem: Problem, method=None, steering=None, *, ipopt=None, warm_star
         "Solve_Succeeded", "Solved_To_Acceptable_Level")
     sol = _solution(problem, method, steering, plan, built, res, status, success,
                     int(stats.get("iter_count", -1)), build_s, solve_s)
-    if resimulate:
-        sol = _with_resimulation(sol)
-    if not success and raise_on_failure:
-        raise SolveError(sol)
-    return sol
+    return _with_resimulation(sol) if resimulate and success else sol
 
 
 def _solution(problem, method, steering, plan, built, res, status, success, iters, build_s,
@@ -540,7 +577,7 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
         T = float(val[f"T{i}"].ravel()[0])
         t0 = float(val[f"t0{i}"].ravel()[0])
         X, U = val[f"X{i}"], val[f"U{i}"]
-        t_pts = t0 + method.control_tau * T
+        t_pts = t0 + method.points_tau * T
         outputs = {k.split(":", 1)[1]: val[k].ravel() for k in built.extract_names
                    if k.startswith(f"R{i}:")}
         costates = ham = None
@@ -551,11 +588,11 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
             # lambda_i = nu_i / (scale w_i) in objective units; J was divided by obj_scale
             lam_phys = -nu / (scale[:, None] * w[None, :]) * built.obj_scale * built.obj_sign
             costates = {n: lam_phys[j] for j, n in enumerate(state_names)}
-            xdot = np.asarray(_xdot(problem, ph, val[f"PX{i}"], U))
+            xdot = np.asarray(_xdot(problem, ph, val[f"PX{i}"], U))  # Radau: U at the points
             ham = np.sum(lam_phys * xdot, axis=0)
         phases.append(PhaseResult(
             ph.name, t0 + method.state_tau * T, {n: X[j] for j, n in enumerate(state_names)},
-            t_pts, {n: U[j] for j, n in enumerate(control_names)}, t_pts,
+            t0 + method.control_tau * T, {n: U[j] for j, n in enumerate(control_names)}, t_pts,
             {n: val[f"PX{i}"][j] for j, n in enumerate(state_names)}, outputs, costates, ham))
     q = {k: float(val[k].ravel()[0]) for k in ("ideal_rate", "gravity_loss_rate",
                                                 "drag_loss_rate", "steering_loss_rate")}
@@ -605,19 +642,10 @@ def _diagnose(built, g, z):
 
 
 def _guess_from_solution(problem, sol, steering):
-    """A guess (trajectory + phase windows) from an earlier solution's re-simulation."""
+    """A guess from an earlier solution: its re-flown trajectory cut into our phases."""
     if sol.resimulation is None:
-        raise ValueError("warm_start needs a solution with its re-simulation")
-    plan = plan_phases(problem, steering)
-    if len(plan) != len(sol.plan):
-        raise ValueError("warm_start solution has a different phase structure")
-    traj = sol.resimulation
-    out = []
-    for i in range(len(plan)):
-        idx = np.flatnonzero(traj.phase == i)
-        out.append((traj.time[idx], idx))
-    t_po = sol.phases[0].time[-1] if plan[0].ends_at_pitchover else None
-    return traj, out, t_po
+        raise ValueError("warm_start needs a solution solved with resimulate=True")
+    return _guess(problem, plan_phases(problem, steering), steering, sol.resimulation)
 
 
 def _with_resimulation(sol):
@@ -638,4 +666,4 @@ def _with_resimulation(sol):
                    resim_max_path_violation=max(worst, 0.0) if np.isfinite(worst) else 0.0)
 
 
-__all__ = ["HermiteSimpson", "Radau", "solve", "Solution", "SolveError", "plan_phases"]
+__all__ = ["HermiteSimpson", "Radau", "Trapezoidal", "solve", "Solution", "SolveError", "plan_phases"]

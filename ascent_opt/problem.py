@@ -66,6 +66,10 @@ class Guidance:
         finite("guidance.pitch_rate", self.pitch_rate, "deg/s")
         non_negative("guidance.pitch_duration", self.pitch_duration, "s")
         in_range("guidance.throttle", self.throttle, 0.0, 1.0)
+        if any(not isinstance(r, (list, tuple)) for r in self.pitch_table):
+            raise ProblemError(
+                f"guidance.pitch_table = {self.pitch_table!r}: rows must be [time s, pitch deg]"
+            )
         rows = tuple(tuple(finite("guidance.pitch_table", v) for v in r) for r in self.pitch_table)
         if self.program == "pitch_table":
             if len(rows) < 2 or any(len(r) != 2 for r in rows):
@@ -252,8 +256,8 @@ def load_problem(name_or_path):
     """Load and validate a problem from a TOML file or a bundled problem name."""
     path = resolve_problem_path(name_or_path)
     try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise ProblemError(f"{path}: not valid TOML: {e}") from None
     data.setdefault("name", path.stem)
     return problem_from_dict(data)
@@ -279,6 +283,8 @@ def problem_from_dict(data):
 def _vehicle(table):
     table = _as_table(table, "[vehicle]")
     stages = table.get("stages")
+    if stages is not None and not isinstance(stages, list):
+        raise ProblemError(f"[vehicle].stages = {stages!r}: must be an array of [[vehicle.stages]]")
     if not stages:
         raise ProblemError("[vehicle] has no [[vehicle.stages]]: give at least one stage")
     built = []
@@ -289,7 +295,8 @@ def _vehicle(table):
         if "wet_mass" in st:
             if "propellant_mass" in st:
                 raise ProblemError(f"{where}: give propellant_mass or wet_mass, not both")
-            _check_keys(Stage, {k: v for k, v in st.items() if k != "wet_mass"}, where)
+            _check_keys(Stage, {**{k: v for k, v in st.items() if k != "wet_mass"},
+                                "propellant_mass": None}, where)
             wet = st.pop("wet_mass")
             if "dry_mass" not in st:
                 raise ProblemError(f"{where}: missing field 'dry_mass' (kg)")

@@ -27,7 +27,7 @@ from .smooth import safe_norm
 from .trajectory import Event, Trajectory
 
 N_GRID = 201  # output points per segment
-CONTROL_SAMPLES = 8  # samples per control-node interval when re-flying optimal controls
+CONTROL_SAMPLES = 4  # samples per control-node interval when re-flying optimal controls
 TOL = 1e-10  # CVODES relative and absolute tolerance (states scaled to order one)
 
 
@@ -53,14 +53,13 @@ def stage_parameters(problem: Problem, stage: int, vertical: bool = False) -> np
 
 
 def state_scale(problem: Problem) -> np.ndarray:
-    """Reference magnitude of each state (SI), from the exhaust speed, Earth and lift-off mass."""
+    """Reference magnitude of each state (SI) from the Earth and the lift-off mass:
+    circular speed sqrt(mu/R) for speeds, R (round) or R/10 (flat) for lengths."""
     m0 = problem.vehicle.liftoff_mass
-    g0 = problem.earth.g0
-    c = problem.vehicle.stages[0].isp_vac * g0  # exhaust speed, m/s
-    if problem.model == "flat":
-        return np.array([c, 1.0, c * c / g0, c * c / g0, m0])
     r = problem.earth.radius
     v = math.sqrt(problem.earth.mu / r)
+    if problem.model == "flat":
+        return np.array([v, 1.0, 0.1 * r, 0.1 * r, m0])
     return np.array([r, r, r, v, v, v, m0])
 
 
@@ -352,8 +351,7 @@ def _first_stage_turn(fl, g, stops, t_out):
 def fly_controls(solution) -> Trajectory:
     """Re-fly an optimizer solution open loop with CVODES, from the initial state.
 
-    The throttle and steering follow the transcription's own control interpolant,
-    sampled finely; phase durations, the pitch-over kick and staging drops are the
+    The throttle and steering follow the transcription's control interpolant; phase durations, the pitch-over kick and staging drops are the
     solution's. Free steering is flown as the pitch attitude theta = gamma + alpha
     of the nodes (as a vehicle flies a pitch program): holding alpha instead would
     make the re-flight diverge from gamma's unstable near-vertical dynamics.
@@ -361,8 +359,7 @@ def fly_controls(solution) -> Trajectory:
     problem = solution.problem
     fl = _Flight(problem, 0.0, initial_state(problem))
     method = solution.method
-    n_fine = CONTROL_SAMPLES * (len(method.control_tau) - 1) + 1
-    tau = np.linspace(0.0, 1.0, n_fine)
+    tau = np.linspace(0.0, 1.0, CONTROL_SAMPLES * (len(method.control_tau) - 1) + 1)
     model = model_for(problem)
     for ph, res in zip(solution.plan, solution.phases, strict=True):
         T = float(res.time[-1] - res.time[0])
@@ -371,13 +368,19 @@ def fly_controls(solution) -> Trajectory:
         if ph.steer and model.kind == "flat":
             kind = "attitude"
             U = U.copy()
-            U[1] += res.point_states["gamma"]
+            U[1] += np.interp(res.control_time, res.point_time, res.point_states["gamma"])
         u_fine = method.interpolate_controls(tau, U)
         w = np.concatenate([[fl.t, T], u_fine.ravel(order="F")])
         fl.segment(ph.name, ph.stage, kind, w, T, ph.vertical, table=tuple(tau))
+        if ph.ends_at_pitchover:
+            fl.events.append(Event("pitchover", fl.t))
         if ph.kick_after:
             fl.x = pitch_over(problem, fl.x, solution.pitchover_angle)
-        fl.x[-1] -= ph.drop_after
+        if ph.drop_after or ph.end_mass is not None:
+            fl.events.append(Event("burnout", fl.t))
+        if ph.drop_after:
+            fl.x[-1] -= ph.drop_after
+            fl.events.append(Event("staging", fl.t))
     return _trajectory(fl, None)
 
 

@@ -5,6 +5,8 @@ tau in [0, 1] and turns ``x' = f(x, u)`` into defect constraints. Both kinds
 here collocate the same model Function and share one interface, so a solve
 call takes either as an argument:
 
+* :class:`Trapezoidal`: the trapezoidal rule on N equal intervals, states and
+  controls at the N+1 mesh points (as in the COPS models); second order.
 * :class:`HermiteSimpson`: separated Hermite-Simpson on N equal intervals
   (Betts 2010, sec. 4.6.6); states and controls at mesh points and midpoints;
   fourth order.
@@ -38,15 +40,60 @@ class Discretization:
     rates: object  # f evaluated at the points (model.f outputs, dict)
 
 
+class Trapezoidal:
+    """Trapezoidal collocation on ``intervals`` equal intervals (second order)."""
+
+    name = "trapezoidal"
+
+    def __init__(self, intervals=100):
+        if int(intervals) < 1:
+            raise ValueError(f"Trapezoidal(intervals={intervals}): need at least 1 interval")
+        self.intervals = int(intervals)
+
+    def __repr__(self):
+        return f"Trapezoidal(intervals={self.intervals})"
+
+    @cached_property
+    def state_tau(self):
+        """Normalized times of the mesh points."""
+        return np.linspace(0.0, 1.0, self.intervals + 1)
+
+    @property
+    def control_tau(self):
+        """Controls share the mesh points."""
+        return self.state_tau
+
+    @property
+    def points_tau(self):
+        """Where dynamics and path limits are evaluated: the mesh points."""
+        return self.state_tau
+
+    def discretize(self, X, U, duration, evaluate):
+        """Defects ``x_k+1 - x_k - h/2 (f_k + f_k+1)``."""
+        n = self.intervals
+        res = evaluate(X, U)
+        f = res["xdot"]
+        defects = X[:, 1:] - X[:, :-1] - duration / (2 * n) * (f[:, :-1] + f[:, 1:])
+        w = np.full(n + 1, 1.0 / n)
+        w[[0, -1]] = 0.5 / n
+        return Discretization(defects, X, U, self.state_tau, w, res)
+
+    def interpolate_controls(self, tau, U):
+        """Controls at ``tau``, linear between mesh points (what the rule integrates)."""
+        return _interpolate_linear(self.control_tau, U, tau)
+
+
 class HermiteSimpson:
     """Separated Hermite-Simpson collocation on ``intervals`` equal intervals.
 
-    States and controls live at the mesh points and the interval midpoints
-    (2N+1 nodes); per interval, the Hermite interpolation condition
-    ``x_c = (x_k + x_k+1)/2 + h/8 (f_k - f_k+1)`` and Simpson's rule
-    ``x_k+1 - x_k = h/6 (f_k + 4 f_c + f_k+1)`` are the defects (Betts 2010,
-    sec. 4.6.6). The separated form keeps every dynamics evaluation on decision
-    variables, so derivatives stay sparse and cheap to build.
+    States live at the mesh points and interval midpoints (2N+1 nodes); controls
+    at the mesh points, linear in between (the midpoint control is the mean of
+    its neighbours, so controls cannot chatter node to node and a re-flight with
+    linear controls integrates what Simpson's rule integrated). Per interval the
+    Hermite condition ``x_c = (x_k + x_k+1)/2 + h/8 (f_k - f_k+1)`` and Simpson's
+    rule ``x_k+1 - x_k = h/6 (f_k + 4 f_c + f_k+1)`` are the defects (Betts 2010,
+    sec. 4.6.6); every dynamics evaluation is on decision variables, which keeps
+    the derivatives sparse and cheap to build.
     """
 
     name = "hs"
@@ -61,22 +108,32 @@ class HermiteSimpson:
 
     @cached_property
     def state_tau(self):
-        """Normalized times of the nodes: mesh points and midpoints interleaved."""
+        """Normalized times of the state nodes: mesh points and midpoints interleaved."""
         return np.linspace(0.0, 1.0, 2 * self.intervals + 1)
 
-    @property
+    @cached_property
     def control_tau(self):
-        """Controls share the state nodes."""
+        """Normalized times of the control nodes: the mesh points."""
+        return np.linspace(0.0, 1.0, self.intervals + 1)
+
+    @property
+    def points_tau(self):
+        """Where dynamics and path limits are evaluated: every state node."""
         return self.state_tau
 
     def discretize(self, X, U, duration, evaluate):
         """Defects of ``x' = f`` with ``evaluate(x, u) -> dict(xdot=..., outputs...)``.
 
-        X, U: states and controls at the 2N+1 nodes; duration: phase length (s).
+        X: states at the 2N+1 nodes; U: controls at the N+1 mesh points;
+        duration: phase length (s). Path limits hold at all 2N+1 nodes.
         """
         n = self.intervals
         h = duration / n
-        res = evaluate(X, U)
+        order = np.empty(2 * n + 1, dtype=int)
+        order[0::2] = np.arange(n + 1)
+        order[1::2] = n + 1 + np.arange(n)
+        u_all = ca.horzcat(U, 0.5 * (U[:, :-1] + U[:, 1:]))[:, order.tolist()]
+        res = evaluate(X, u_all)
         f = res["xdot"]
         xk, xc, x1 = X[:, 0:-1:2], X[:, 1::2], X[:, 2::2]
         fk, fc, f1 = f[:, 0:-1:2], f[:, 1::2], f[:, 2::2]
@@ -87,18 +144,11 @@ class HermiteSimpson:
         w[2::2] += 1.0
         w[1::2] = 4.0
         defects = ca.horzcat(hermite, simpson)
-        return Discretization(defects, X, U, self.state_tau, w / (6 * n), res)
+        return Discretization(defects, X, u_all, self.state_tau, w / (6 * n), res)
 
     def interpolate_controls(self, tau, U):
-        """Controls at normalized times ``tau``: in each interval the quadratic through
-        its mesh, midpoint and mesh values (what Simpson's rule integrates exactly)."""
-        n = self.intervals
-        tau = np.atleast_1d(np.asarray(tau, dtype=float))
-        k = np.clip(np.floor(tau * n).astype(int), 0, n - 1)
-        s = tau * n - k
-        U = np.atleast_2d(np.asarray(U, dtype=float))
-        u0, uc, u1 = U[:, 2 * k], U[:, 2 * k + 1], U[:, 2 * k + 2]
-        return u0 * (2 * s - 1) * (s - 1) + uc * 4 * s * (1 - s) + u1 * s * (2 * s - 1)
+        """Controls at ``tau``, linear between mesh points (as collocated)."""
+        return _interpolate_linear(self.control_tau, U, tau)
 
 
 class Radau:
@@ -131,6 +181,11 @@ class Radau:
     def control_tau(self):
         """Controls live at the collocation points (not at tau = 0)."""
         return self.state_tau[1:]
+
+    @property
+    def points_tau(self):
+        """Where dynamics and path limits are evaluated: the collocation points."""
+        return self.control_tau
 
     def discretize(self, X, U, duration, evaluate):
         """Defects ``sum_l D_il x_l - h f(x_i, u_i)`` for every segment (h = T / S)."""
@@ -183,3 +238,10 @@ def _lagrange_integral(c, j):
     """Integral over [0, 1] of the Lagrange basis polynomial j on nodes c."""
     integ = np.polyint(_lagrange_basis(c, j))
     return float(integ(1.0) - integ(0.0))
+
+
+def _interpolate_linear(nodes, U, tau):
+    """Rows of ``U`` (n_u x len(nodes)) interpolated linearly at ``tau``."""
+    U = np.atleast_2d(np.asarray(U, dtype=float))
+    tau = np.atleast_1d(np.asarray(tau, dtype=float))
+    return np.array([np.interp(tau, nodes, u) for u in U])

@@ -1,0 +1,451 @@
+"""The ``ascent-opt`` command line.
+
+::
+
+    ascent-opt simulate [PROBLEM] [--json] [--out FILE.json] [--plot FILE.png]
+    ascent-opt solve [PROBLEM] [--method hs|lgr|trapezoidal] [--nodes N] [--steering MODE] [--json] ...
+    ascent-opt validate [PROBLEM] [--json]
+    ascent-opt list [--json]
+
+PROBLEM is a ``.toml`` file or the name of a bundled problem (``problems/<name>.toml``);
+it defaults to the demo problem ``two_stage``.
+
+Exit status: 0 on success, 1 on a failed solve (IPOPT did not converge; the JSON is
+still printed with ``"success": false``, the status and the diagnosis), 2 on bad input
+(an invalid or missing problem, a file that cannot be written, or a usage error). Bad input is reported as one line
+``ascent-opt: error: <message>`` on stderr, never as a traceback.
+
+Adding a subcommand takes one ``_cmd_<name>(args) -> int`` function and one parser
+block in :func:`build_parser`; loading, error reporting and JSON output are shared.
+"""
+
+import argparse
+import json
+import math
+import sys
+import textwrap
+from pathlib import Path
+
+from .problem import bundled_problems, load_problem, resolve_problem_path, to_dict
+from .validation import ProblemError
+
+PROG = "ascent-opt"
+DEFAULT_PROBLEM = "two_stage"
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+
+#: Units of the scalar entries of the ``simulate --json`` document (SI).
+SUMMARY_UNITS = {
+    "final_time": "s",
+    "final_mass": "kg",
+    "final_altitude": "m",
+    "final_speed": "m/s",
+    "final_flight_path_angle": "rad",
+    "max_q": "Pa",
+    "max_q_time": "s",
+    "max_q_altitude": "m",
+    "max_load_factor": "g0",
+    "max_load_factor_time": "s",
+    "max_axial_load_factor": "g0",
+    "losses": "m/s",
+    "events": "s",
+}
+
+
+class _BadInput(Exception):
+    """Bad input found by the CLI itself (reported like a ProblemError)."""
+
+
+# ---------------------------------------------------------------- entry point
+
+
+def main(argv=None) -> int:
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # usage error (status 2) or --help / --version (status 0)
+        return e.code if isinstance(e.code, int) else EXIT_BAD_INPUT
+    try:
+        return args.func(args)
+    except (ProblemError, _BadInput) as e:
+        return _error(str(e))
+    except OSError as e:  # unreadable problem, unwritable --out / --plot
+        where = f": {e.filename}" if e.filename else ""
+        return _error(f"{e.strerror or e}{where}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser: one block per subcommand, each ending in ``set_defaults(func=...)``."""
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="Launch-vehicle ascent simulation and optimization.",
+        epilog="PROBLEM is a .toml file or a bundled problem name (see 'ascent-opt list').",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser(
+        "simulate",
+        help="fly a problem's guidance program and report the result",
+        description="Simulate PROBLEM open loop with its guidance program; print a summary "
+        "(or, with --json, one JSON document in SI units).",
+    )
+    _problem_argument(p)
+    p.add_argument("--json", action="store_true", help="print one JSON document (SI units)")
+    p.add_argument("--out", metavar="FILE.json", type=Path,
+                   help="also write the JSON document to FILE.json")
+    p.add_argument("--plot", metavar="FILE.png", type=Path,
+                   help="save altitude, speed, dynamic pressure and load factor plots")
+    p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser(
+        "solve",
+        help="optimize the ascent by direct collocation and IPOPT",
+        description="Solve PROBLEM's optimal ascent; the optimal controls are re-flown by an "
+        "adaptive integrator and the terminal miss and worst path-limit violation between "
+        "nodes are reported. IPOPT's log never reaches stdout (see --log).",
+    )
+    _problem_argument(p)
+    p.add_argument("--method", choices=("hs", "lgr", "trapezoidal"), default="hs",
+                   help="Hermite-Simpson (default), Legendre-Gauss-Radau or trapezoidal "
+                   "collocation")
+    p.add_argument("--nodes", type=int, default=None, metavar="N",
+                   help="mesh size per phase: Radau segments of degree 4 (default 25), or "
+                   "Hermite-Simpson / trapezoidal intervals (default 100 / 400)")
+    p.add_argument("--steering", choices=("gravity_turn", "free", "vertical"), default=None,
+                   help="override the problem's steering mode")
+    p.add_argument("--json", action="store_true", help="print one JSON document (SI units)")
+    p.add_argument("--out", metavar="FILE.json", type=Path,
+                   help="also write the JSON document to FILE.json")
+    p.add_argument("--plot", metavar="FILE.png", type=Path,
+                   help="save plots of the re-flown optimal trajectory")
+    p.add_argument("--log", metavar="FILE", type=Path, help="write IPOPT's log to FILE")
+    p.set_defaults(func=_cmd_solve)
+
+    p = sub.add_parser(
+        "validate",
+        help="load and check a problem",
+        description="Load PROBLEM and check every field; print 'ok: <name>'.",
+    )
+    _problem_argument(p)
+    p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser(
+        "list",
+        help="list the bundled problems",
+        description="Names and descriptions of the problems shipped in problems/.",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.set_defaults(func=_cmd_list)
+
+    return parser
+
+
+def _problem_argument(p):
+    p.add_argument(
+        "problem", metavar="PROBLEM", nargs="?", default=DEFAULT_PROBLEM,
+        help=f"a .toml file or a bundled problem name (default: {DEFAULT_PROBLEM})",
+    )
+
+
+# ---------------------------------------------------------------- subcommands
+
+
+def _cmd_simulate(args) -> int:
+    from .simulate import simulate  # imported here so 'list' and 'validate' stay fast
+
+    problem, source = _load(args.problem)
+    _check_suffix(args.out, ".json", "--out")
+    _check_suffix(args.plot, ".png", "--plot")
+    traj = simulate(problem)
+    doc = simulation_document(problem, traj, source)
+    if args.out is not None:
+        args.out.write_text(_dumps(doc) + "\n")
+    if args.plot is not None:
+        _quick_plot(traj, args.plot, title=problem.name)
+    if args.json:
+        print(_dumps(doc))
+    else:
+        print(format_summary(doc))
+        for flag, path in (("JSON", args.out), ("plot", args.plot)):
+            if path is not None:
+                print(f"{flag} written to {path}")
+    return EXIT_OK
+
+
+def _cmd_solve(args) -> int:
+    from .optimize import solve
+    from .transcription import HermiteSimpson, Radau, Trapezoidal
+
+    problem, source = _load(args.problem)
+    _check_suffix(args.out, ".json", "--out")
+    _check_suffix(args.plot, ".png", "--plot")
+    if args.nodes is not None and args.nodes < 1:
+        raise _BadInput(f"--nodes {args.nodes}: must be a positive integer")
+    if args.method == "hs":
+        method = HermiteSimpson(args.nodes or 100)
+    elif args.method == "trapezoidal":
+        method = Trapezoidal(args.nodes or 400)
+    else:
+        method = Radau(args.nodes or 25, 4)
+    sol = solve(problem, method, args.steering, log_file=args.log)
+    doc = solution_document(problem, sol, source)
+    if args.out is not None:
+        args.out.write_text(_dumps(doc) + "\n")
+    if args.plot is not None and sol.resimulation is not None:
+        _quick_plot(sol.resimulation, args.plot, title=f"{problem.name} (optimal)")
+    if args.json:
+        print(_dumps(doc))
+    else:
+        print(format_solution(doc))
+    return EXIT_OK if sol.success else EXIT_FAILED
+
+
+def solution_document(problem, sol, source=None):
+    """The ``solve --json`` document: the ``simulate`` keys plus objective, status,
+    iterations, timings and the re-simulation check (SI units)."""
+    doc = {"problem": problem.name, "description": problem.description,
+           "source": None if source is None else str(source)}
+    doc.update(sol.summary())
+    doc["losses"]["closure_error"] = sol.losses.closure_error
+    doc["units"] = SUMMARY_UNITS
+    doc["definition"] = to_dict(problem)
+    return doc
+
+
+def format_solution(doc):
+    """Readable report of a ``solve`` document."""
+    lo = doc["losses"]
+    head = "converged" if doc["success"] else "FAILED"
+    lines = [
+        f"{doc['problem']}: {head} ({doc['status']}, {doc['iterations']} iterations, "
+        f"{doc['solve_seconds']:.2f} s solve, {doc['build_seconds']:.2f} s build)",
+        f"  method {doc['method']}, steering {doc['steering']}",
+        f"  objective ({doc['objective_name']}): {doc['objective']:.6g}",
+    ]
+    if not doc["success"]:
+        lines += ["", "most violated constraints:"] + [f"  {d}" for d in doc["diagnosis"]]
+        return "\n".join(lines)
+    if doc["pitchover_speed"] is not None:
+        lines.append(f"  pitch-over at {doc['pitchover_speed']:.2f} m/s"
+                     + (f", kick {doc['pitchover_angle']:.3f} deg"
+                        if doc["pitchover_angle"] is not None else ""))
+    lines += [
+        "",
+        f"  final time         {doc['final_time']:12.2f} s",
+        f"  final mass         {doc['final_mass']:12.1f} kg",
+        f"  final altitude     {doc['final_altitude'] / 1e3:12.3f} km",
+        f"  final speed        {doc['final_speed']:12.1f} m/s",
+        f"  max q              {doc['max_q'] / 1e3:12.2f} kPa at t = {doc['max_q_time']:.1f} s",
+        f"  max load factor    {doc['max_load_factor']:12.2f} g",
+        "",
+        "velocity budget (m/s)",
+        f"  ideal {lo['ideal']:.1f}, gravity {lo['gravity']:.1f}, drag {lo['drag']:.1f}, "
+        f"steering {lo['steering']:.1f}, total loss {lo['total_loss']:.1f}",
+        "",
+        "re-flown with CVODES: final miss "
+        + ", ".join(f"{k} {v:+.3g}" for k, v in doc["resim_final_error"].items())
+        + f"; worst path-limit excess between nodes {100 * doc['resim_max_path_violation']:.2f} %",
+    ]
+    return "\n".join(lines)
+
+
+def _cmd_validate(args) -> int:
+    try:
+        problem, source = _load(args.problem)
+    except ProblemError as e:
+        if args.json:
+            print(_dumps({"valid": False, "problem": args.problem, "error": str(e)}))
+        raise
+    v = problem.vehicle
+    doc = {
+        "valid": True,
+        "problem": problem.name,
+        "description": problem.description,
+        "source": str(source),
+        "model": problem.model,
+        "stages": len(v.stages),
+        "liftoff_mass": v.liftoff_mass,
+        "liftoff_thrust_to_weight": v.thrust_to_weight(problem.earth.g0),
+        "objective": problem.objective,
+    }
+    print(_dumps(doc) if args.json else f"ok: {problem.name}")
+    return EXIT_OK
+
+
+def _cmd_list(args) -> int:
+    rows, status = [], EXIT_OK
+    for name in bundled_problems():
+        try:
+            description = load_problem(name).description
+        except ProblemError as e:
+            _error(f"bundled problem {name!r} is invalid: {e}")
+            description, status = "INVALID (see 'ascent-opt validate')", EXIT_BAD_INPUT
+        rows.append({"name": name, "description": description})
+    if args.json:
+        print(_dumps({"problems": rows}))
+        return status
+    width = max((len(r["name"]) for r in rows), default=0) + 2
+    for r in rows:
+        text = textwrap.fill(r["description"] or "-", width=100, initial_indent=" " * width,
+                             subsequent_indent=" " * width, break_on_hyphens=False)
+        print(r["name"].ljust(width) + text[width:])
+    return status
+
+
+# ---------------------------------------------------------------- shared helpers
+
+
+def _load(name_or_path):
+    """``(problem, path)`` of a bundled problem name or a .toml path; ProblemError if bad."""
+    path = resolve_problem_path(name_or_path)
+    if path.is_dir():
+        raise _BadInput(f"problem {str(path)!r} is a directory, not a .toml file")
+    return load_problem(path), path
+
+
+def _check_suffix(path, suffix, flag):
+    if path is not None and path.suffix.lower() != suffix:
+        raise _BadInput(f"{flag} {str(path)!r}: the file name must end in {suffix}")
+
+
+def _error(message) -> int:
+    """Print ``ascent-opt: error: <message>`` as one line on stderr; return the bad-input status."""
+    print(f"{PROG}: error: {' '.join(str(message).split())}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def _version():
+    try:
+        from importlib.metadata import version
+
+        return version("ascent-opt")
+    except Exception:  # not installed (running from a source tree)
+        return "unknown"
+
+
+def _jsonable(obj):
+    """``obj`` with non-finite floats replaced by None (strict JSON has no nan or inf)."""
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _dumps(doc):
+    return json.dumps(_jsonable(doc), indent=2, allow_nan=False)
+
+
+def simulation_document(problem, traj, source=None):
+    """The ``simulate --json`` document: ``Trajectory.summary()`` plus provenance, SI units.
+
+    Keys: ``problem`` (name), ``description``, ``source`` (the TOML path), every entry of
+    :meth:`ascent_opt.trajectory.Trajectory.summary` (``success``, ``final_time``,
+    ``final_mass``, ..., ``losses``, ``events``), ``units`` and ``definition`` (the whole
+    problem as a nested dict, infinite limits written as ``"inf"``).
+    """
+    doc = {"problem": problem.name, "description": problem.description,
+           "source": None if source is None else str(source)}
+    doc.update(traj.summary())
+    doc["losses"]["closure_error"] = traj.losses.closure_error
+    doc["units"] = SUMMARY_UNITS
+    doc["definition"] = to_dict(problem)
+    return doc
+
+
+def format_summary(doc):
+    """Readable report of a ``simulate`` document (display units: km, kPa, deg)."""
+    lo = doc["losses"]
+    lines = [
+        f"{doc['problem']}: {doc['message']} at t = {doc['final_time']:.2f} s"
+        + ("" if doc["success"] else "  (FAILED)"),
+        "",
+        "final state",
+        f"  time               {doc['final_time']:12.2f} s",
+        f"  mass               {doc['final_mass']:12.1f} kg",
+        f"  altitude           {doc['final_altitude'] / 1e3:12.3f} km",
+        f"  speed              {doc['final_speed']:12.1f} m/s",
+        f"  flight-path angle  {math.degrees(doc['final_flight_path_angle']):12.2f} deg",
+        "",
+        f"max dynamic pressure {doc['max_q'] / 1e3:10.2f} kPa at t = {doc['max_q_time']:.1f} s, "
+        f"h = {doc['max_q_altitude'] / 1e3:.2f} km",
+        f"max load factor      {doc['max_load_factor']:10.2f} g  at t = "
+        f"{doc['max_load_factor_time']:.1f} s",
+        "",
+        "velocity budget (m/s)",
+        f"  ideal (rocket)     {lo['ideal']:12.1f}",
+        f"  gravity loss       {_minus(lo['gravity']):12.1f}",
+        f"  drag loss          {_minus(lo['drag']):12.1f}",
+        f"  steering loss      {_minus(lo['steering']):12.1f}",
+        f"  Earth rotation     {lo['rotation']:+12.1f}",
+        f"  total loss         {lo['total_loss']:12.1f}",
+        f"  achieved           {lo['achieved']:12.1f}",
+        f"  closure error      {lo['closure_error']:12.1e}",
+        "",
+        "events",
+    ]
+    lines += [f"  {e['name']:<18} {e['time']:9.2f} s" for e in doc["events"]] or ["  (none)"]
+    return "\n".join(lines)
+
+
+def _minus(x):
+    return 0.0 - x + 0.0  # no "-0.0" for a zero loss
+
+
+def _quick_plot(traj, path, title=None):
+    """Save a 2x2 overview (altitude, speed, dynamic pressure, load factor) as a PNG.
+
+    Altitude is drawn against downrange distance when the flight leaves the vertical,
+    else against time. Uses the Agg canvas directly: no pyplot state, never a window.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    t = traj.time
+    fig = Figure(figsize=(10, 7), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.subplots(2, 2)
+    altitude_km = traj["altitude"] / 1e3
+    if "range" in traj.series and traj["range"].max() - traj["range"].min() > 1e3:
+        ax[0, 0].plot(traj["range"] / 1e3, altitude_km)
+        ax[0, 0].set_xlabel("downrange distance [km]")
+    else:
+        ax[0, 0].plot(t, altitude_km)
+        ax[0, 0].set_xlabel("time [s]")
+    ax[0, 0].set_ylabel("altitude [km]")
+
+    if "speed" in traj.series:  # round model: inertial and air-relative speed
+        ax[0, 1].plot(t, traj["speed"], label="inertial")
+        ax[0, 1].plot(t, traj["air_speed"], "--", label="air-relative")
+        ax[0, 1].legend()
+    else:
+        ax[0, 1].plot(t, traj["V"])
+    ax[0, 1].set_ylabel("speed [m/s]")
+
+    ax[1, 0].plot(t, traj["dynamic_pressure"] / 1e3)
+    t_q, q_max, _ = traj.at_max("dynamic_pressure")
+    ax[1, 0].plot([t_q], [q_max / 1e3], "o", label=f"max q = {q_max / 1e3:.1f} kPa")
+    ax[1, 0].legend()
+    ax[1, 0].set_ylabel("dynamic pressure q [kPa]")
+
+    ax[1, 1].plot(t, traj["load_factor"], label="total")
+    ax[1, 1].plot(t, traj["load_factor_axial"], "--", label="axial")
+    ax[1, 1].legend()
+    ax[1, 1].set_ylabel("load factor [g0]")
+
+    for a in (ax[0, 1], ax[1, 0], ax[1, 1]):
+        a.set_xlabel("time [s]")
+        for e in traj.events:
+            if e.name in ("staging", "pitchover"):
+                a.axvline(e.time, color="0.7", lw=0.8, ls=":")
+    for a in ax.flat:
+        a.grid(alpha=0.3)
+    if title:
+        fig.suptitle(f"{title}: {traj.message}")
+    fig.savefig(path, dpi=100)

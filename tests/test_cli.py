@@ -1,0 +1,249 @@
+"""The ``ascent-opt`` command line, in-process (``main([...])``) and as a real process."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from ascent_opt.cli import main
+from ascent_opt.problem import bundled_problems, load_problem
+
+REQUIRED_KEYS = {
+    "problem", "success", "final_time", "final_mass", "final_altitude", "final_speed",
+    "max_q", "max_q_time", "max_load_factor", "losses",
+}
+LOSS_KEYS = {"ideal", "gravity", "drag", "steering", "rotation"}
+
+BAD_TOML = """
+name = "bad"
+[vehicle]
+[[vehicle.stages]]
+dry_mass = 100.0
+propellant_mass = 900.0
+thrust_vac = 30000.0
+isp_vac = 0.0
+"""
+
+
+def strict_json(text):
+    """Parse JSON, refusing the non-standard NaN / Infinity tokens."""
+    return json.loads(text, parse_constant=lambda token: pytest.fail(f"non-JSON {token}"))
+
+
+def run(capsys, *argv):
+    """``(status, stdout, stderr)`` of ``main(argv)``."""
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def assert_one_line_error(err, *fragments):
+    assert err.count("\n") == 1 and err.endswith("\n"), err
+    assert err.startswith("ascent-opt: error: ")
+    assert "Traceback" not in err
+    for fragment in fragments:
+        assert fragment in err
+
+
+def check_two_stage_document(doc):
+    """The demo's JSON: keys, SI values and a closed speed budget."""
+    assert REQUIRED_KEYS <= doc.keys()
+    assert LOSS_KEYS <= doc["losses"].keys()
+    assert doc["problem"] == "two_stage"
+    assert doc["success"] is True
+    problem = load_problem("two_stage")
+    left = problem.vehicle.stages[-1].dry_mass + problem.vehicle.payload_mass  # all burnt
+    assert doc["final_mass"] == pytest.approx(left, rel=1e-9)
+    lo = doc["losses"]
+    budget = lo["ideal"] - lo["gravity"] - lo["drag"] - lo["steering"] + lo["rotation"]
+    assert budget == pytest.approx(lo["achieved"], rel=1e-3)
+    assert lo["achieved"] == pytest.approx(doc["final_speed"], rel=1e-9)  # from rest
+    # the demo flies sensibly: 150-250 km and several km/s at burn-out, q and n in SI
+    assert 150e3 < doc["final_altitude"] < 250e3
+    assert doc["final_speed"] > 3000.0
+    assert 10e3 < doc["max_q"] < 100e3  # Pa
+    assert 0.0 < doc["max_q_time"] < doc["final_time"]
+    assert 1.0 < doc["max_load_factor"] < 10.0
+    assert [e["name"] for e in doc["events"]].count("staging") == 1
+
+
+# ---------------------------------------------------------------- simulate
+
+
+def test_simulate_json_in_process(capsys):
+    status, out, err = run(capsys, "simulate", "two_stage", "--json")
+    assert status == 0 and err == ""
+    check_two_stage_document(strict_json(out))
+
+
+def test_simulate_json_subprocess(tmp_path):
+    """The real entry point: ``python -m ascent_opt``; stdout is exactly one JSON document."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "ascent_opt", "simulate", "two_stage", "--json"],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    check_two_stage_document(strict_json(proc.stdout))
+
+
+def test_simulate_defaults_to_the_demo_problem(capsys):
+    status, out, _ = run(capsys, "simulate", "--json")
+    assert status == 0 and strict_json(out)["problem"] == "two_stage"
+
+
+def test_simulate_human_summary(capsys):
+    status, out, err = run(capsys, "simulate", "lecture_drag_tw2")
+    assert status == 0 and err == ""
+    for text in ("lecture_drag_tw2: reached stop altitude", "altitude", "80.000 km",
+                 "flight-path angle", "90.00 deg", "max dynamic pressure", "kPa",
+                 "max load factor", "ideal (rocket)", "gravity loss", "drag loss",
+                 "steering loss", "Earth rotation", "total loss", "achieved", "closure error",
+                 "events", "stop_altitude"):
+        assert text in out, text
+    # Stengel's drag-loss table, T/W = 2: 336 m/s; our model ~333 m/s
+    drag = float(out.split("drag loss")[1].split()[0])
+    assert drag == pytest.approx(-333.0, abs=5.0)
+
+
+def test_simulate_out_writes_the_same_json(tmp_path, capsys):
+    path = tmp_path / "run.json"
+    status, out, _ = run(capsys, "simulate", "two_stage", "--json", "--out", str(path))
+    assert status == 0
+    assert strict_json(path.read_text()) == strict_json(out)
+
+
+def test_simulate_out_without_json_prints_the_summary(tmp_path, capsys):
+    path = tmp_path / "run.json"
+    status, out, _ = run(capsys, "simulate", "two_stage", "--out", str(path))
+    assert status == 0 and "velocity budget" in out
+    check_two_stage_document(strict_json(path.read_text()))
+
+
+@pytest.mark.parametrize("name", ["two_stage", "lecture_drag_tw2"])
+def test_simulate_plot_writes_a_png(tmp_path, capsys, name):
+    path = tmp_path / f"{name}.png"
+    status, _, err = run(capsys, "simulate", name, "--plot", str(path))
+    assert status == 0, err
+    data = path.read_bytes()
+    assert data.startswith(b"\x89PNG\r\n\x1a\n") and len(data) > 10_000
+
+
+def test_simulate_a_toml_path(tmp_path, capsys):
+    path = tmp_path / "copy.toml"
+    path.write_text(load_problem_text("lecture_drag_tw3"))
+    status, out, _ = run(capsys, "simulate", str(path), "--json")
+    doc = strict_json(out)
+    assert status == 0 and doc["problem"] == "lecture_drag_tw3"
+    assert doc["source"] == str(path)
+
+
+def load_problem_text(name):
+    from ascent_opt.problem import resolve_problem_path
+
+    return resolve_problem_path(name).read_text()
+
+
+# ---------------------------------------------------------------- bad input: status 2
+
+
+def test_bad_problem_file(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text(BAD_TOML)
+    for command in ("simulate", "validate"):
+        status, out, err = run(capsys, command, str(path))
+        assert status == 2 and out == ""
+        assert_one_line_error(err, "isp_vac = 0 s: must be positive")
+
+
+def test_unknown_problem_name(capsys):
+    status, out, err = run(capsys, "simulate", "no_such_problem")
+    assert status == 2 and out == ""
+    assert_one_line_error(err, "'no_such_problem' is neither a file nor a bundled problem")
+
+
+def test_missing_file(tmp_path, capsys):
+    status, _, err = run(capsys, "simulate", str(tmp_path / "missing.toml"))
+    assert status == 2
+    assert_one_line_error(err, "missing.toml' does not exist")
+
+
+def test_invalid_toml_syntax(tmp_path, capsys):
+    path = tmp_path / "broken.toml"
+    path.write_text("name = \n[vehicle\n")
+    status, _, err = run(capsys, "validate", str(path))
+    assert status == 2
+    assert_one_line_error(err, "not valid TOML")
+
+
+def test_unwritable_out_and_wrong_suffix(tmp_path, capsys):
+    status, _, err = run(capsys, "simulate", "two_stage", "--out",
+                         str(tmp_path / "no" / "such" / "dir.json"))
+    assert status == 2
+    assert_one_line_error(err, "dir.json")
+    status, _, err = run(capsys, "simulate", "two_stage", "--plot", str(tmp_path / "p.pdf"))
+    assert status == 2
+    assert_one_line_error(err, "--plot", "must end in .png")
+
+
+def test_bad_input_subprocess_has_no_traceback(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(BAD_TOML)
+    proc = subprocess.run([sys.executable, "-m", "ascent_opt", "simulate", str(path), "--json"],
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert_one_line_error(proc.stderr, "isp_vac")
+
+
+@pytest.mark.parametrize("argv", [[], ["fly"], ["simulate", "--frobnicate"],
+                                  ["simulate", "a", "b"]])
+def test_usage_errors_exit_2(capsys, argv):
+    status, _, err = run(capsys, *argv)
+    assert status == 2
+    assert "usage: ascent-opt" in err
+
+
+def test_help_exits_0(capsys):
+    status, out, _ = run(capsys, "simulate", "--help")
+    assert status == 0 and "--plot FILE.png" in out
+
+
+# ---------------------------------------------------------------- validate, list
+
+
+def test_validate(capsys):
+    status, out, err = run(capsys, "validate", "two_stage")
+    assert (status, out, err) == (0, "ok: two_stage\n", "")
+
+
+def test_validate_json(capsys):
+    status, out, _ = run(capsys, "validate", "lecture_gravity_drag", "--json")
+    doc = strict_json(out)
+    assert status == 0
+    assert doc["valid"] is True and doc["problem"] == "lecture_gravity_drag"
+    assert doc["liftoff_thrust_to_weight"] == pytest.approx(1960.0 / (100.0 * 9.807))
+
+
+def test_validate_json_invalid(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text(BAD_TOML)
+    status, out, err = run(capsys, "validate", str(path), "--json")
+    doc = strict_json(out)
+    assert status == 2 and doc["valid"] is False and "isp_vac" in doc["error"]
+    assert_one_line_error(err, "isp_vac")
+
+
+def test_list(capsys):
+    status, out, err = run(capsys, "list")
+    assert status == 0 and err == ""
+    for name in bundled_problems():
+        assert name in out
+        assert load_problem(name).description.split()[0] in out
+
+
+def test_list_json(capsys):
+    status, out, _ = run(capsys, "list", "--json")
+    rows = strict_json(out)["problems"]
+    assert status == 0
+    assert [r["name"] for r in rows] == bundled_problems()
+    assert all(r["description"] for r in rows)
