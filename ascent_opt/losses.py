@@ -14,8 +14,9 @@ rest on the pad.
 
 from dataclasses import asdict, dataclass
 
-#: Cumulative integrals carried by every trajectory, in budget order.
+#: Budget terms in order, and the names of their cumulative series in a Trajectory (m/s).
 LOSS_TERMS = ("ideal", "gravity", "drag", "steering")
+LOSS_SERIES = ("ideal_dv", "gravity_loss", "drag_loss", "steering_loss")
 
 
 @dataclass(frozen=True)

@@ -26,10 +26,6 @@ from .signals import names
 from .transcription import HermiteSimpson, Radau, Trapezoidal
 
 SYM = ca.SX
-#: Weight of the sum of squared node-to-node control changes added to the scaled
-#: objective: damps the node-to-node chatter collocation shows on constrained arcs
-#: (q or load-factor limit active) at a cost below 1e-6 of the objective.
-CONTROL_SMOOTHING = 0.0
 DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes"}
 
 
@@ -258,7 +254,8 @@ class _Built:
     extract_names: list
     obj_scale: float
     obj_sign: float
-    defect_blocks: list  # (phase index, slice into g, state scale, weights)
+    defect_blocks: list  # (phase index, slice into g, state scale)
+    slacks: list = field(default_factory=list)  # elastic builds only
 
 
 def _guess(problem, plan, steering, traj=None):
@@ -312,8 +309,13 @@ def _window(traj, t0, t1, after_jump=True):
     return ts[idx], idx
 
 
-def build(problem: Problem, method, steering=None, guess=None):
-    """Assemble the NLP (no solve). Returns the internal build and its plan."""
+def build(problem: Problem, method, steering=None, guess=None, elastic=False):
+    """Assemble the NLP (no solve). Returns the internal build and its plan.
+
+    ``elastic=True`` gives every path limit and target a non-negative slack and
+    minimizes the slacks instead: the least violation of an infeasible problem,
+    read back by :func:`_diagnose` as named physical violations.
+    """
     steering = steering or problem.steering
     plan = plan_phases(problem, steering)
     model = sim.model_for(problem, 0)
@@ -322,6 +324,19 @@ def build(problem: Problem, method, steering=None, guess=None):
     lim = problem.limits
     amax = math.radians(lim.max_angle_of_attack)
     V, C = _Vars(), _Cons()
+    slacks = []  # (name, slack expr, scale, times, unit) of elastic constraints
+
+    def limit(name, expr, lb, ub, scale=1.0, times=None, unit=""):
+        """A path limit or target: hard, or elastic with slacks."""
+        if not elastic:
+            C.add(name, expr, lb, ub, scale, times, unit)
+            return
+        expr = ca.vec(expr)
+        n = expr.numel()
+        s_up = V.add((n,), 0.0, np.inf, 0.0, 1.0) if np.isfinite(ub) else 0
+        s_lo = V.add((n,), 0.0, np.inf, 0.0, 1.0) if np.isfinite(lb) else 0
+        C.add(name, expr - s_up + s_lo, lb, ub, scale, times, unit)
+        slacks.append((name, s_up + s_lo, scale, times, unit))
 
     traj, guesses, t_po = guess if guess is not None else _guess(problem, plan, steering)
     phys = sim.state_scale(problem)
@@ -352,7 +367,6 @@ def build(problem: Problem, method, steering=None, guess=None):
                                  "steering_loss_rate")}
     defect_blocks = []
     dur_total = 0
-    smoothing = 0
     for i, ph in enumerate(plan):
         tr_t, idx = guesses[i]
         mdl = sim.model_for(problem, ph.stage)
@@ -391,9 +405,6 @@ def build(problem: Problem, method, steering=None, guess=None):
             alpha = ca.DM.zeros(1, nu_pts)
         parts.append(alpha)
         U = ca.vertcat(*parts)
-        for free_u in (eta, alpha):
-            if isinstance(free_u, SYM) and nu_pts > 1:
-                smoothing = smoothing + ca.sumsqr(free_u[:, 1:] - free_u[:, :-1])
         t0_phase = t_start
 
         def evaluate(xs, us, _t0=t0_phase, _T=T, _p=p, _mdl=mdl):
@@ -406,18 +417,18 @@ def build(problem: Problem, method, steering=None, guess=None):
         defect_blocks.append((i, C.blocks[-1][1], scale))
         # path limits at the collocation points
         t_pts = t0_phase + disc.points_tau * T
-        for out_name, limit, label, unit, unit_scale in (
+        for out_name, limit_value, label, unit, unit_scale in (
             ("dynamic_pressure", lim.max_dynamic_pressure, "q exceeds max_dynamic_pressure",
              "kPa", 1e3),
             ("load_factor", lim.max_load_factor, "load factor exceeds max_load_factor", "g", 1.0),
             ("load_factor_axial", lim.max_axial_load_factor,
              "axial load factor exceeds max_axial_load_factor", "g", 1.0),
         ):
-            if math.isfinite(limit) and not ph.coast:
-                C.add(label, disc.rates[out_name] / limit, -np.inf, 1.0,
-                      scale=limit / unit_scale, times=t_pts, unit=unit)
+            if math.isfinite(limit_value) and not ph.coast:
+                limit(label, disc.rates[out_name] / limit_value, -np.inf, 1.0,
+                      scale=limit_value / unit_scale, times=t_pts, unit=unit)
         if math.isfinite(lim.max_q_alpha) and ph.steer:
-            C.add("q alpha exceeds max_q_alpha", disc.rates["q_alpha"] / lim.max_q_alpha,
+            limit("q alpha exceeds max_q_alpha", disc.rates["q_alpha"] / lim.max_q_alpha,
                   -1.0, 1.0, scale=lim.max_q_alpha, times=t_pts, unit="Pa rad")
         for k in quad_terms:
             quad_terms[k] = quad_terms[k] + T * ca.mtimes(disc.rates[k], ca.DM(disc.weights))
@@ -442,18 +453,18 @@ def build(problem: Problem, method, steering=None, guess=None):
         t_start = t_start + T
         dur_total = dur_total + T
 
-    C.add("total time exceeds max_time", dur_total / problem.max_time, 0.0, 1.0,
+    limit("total time exceeds max_time", dur_total / problem.max_time, 0.0, 1.0,
           scale=problem.max_time, unit="s")
     tg = problem.target
     x_end = prev_end
     if tg.altitude is not None:
-        C.add("final altitude misses target.altitude", (x_end[ih] - tg.altitude) / scale[ih],
+        limit("final altitude misses target.altitude", (x_end[ih] - tg.altitude) / scale[ih],
               0.0, 0.0, scale=scale[ih], unit="m")
     if tg.speed is not None:
-        C.add("final speed misses target.speed", (x_end[iV] - tg.speed) / scale[iV], 0.0, 0.0,
+        limit("final speed misses target.speed", (x_end[iV] - tg.speed) / scale[iV], 0.0, 0.0,
               scale=scale[iV], unit="m/s")
     if tg.flight_path_angle is not None:
-        C.add("final flight-path angle misses target", x_end[igam]
+        limit("final flight-path angle misses target.flight_path_angle", x_end[igam]
               - math.radians(tg.flight_path_angle), 0.0, 0.0, scale=180 / math.pi, unit="deg")
 
     sense, qty = parse_objective(problem.objective)
@@ -467,9 +478,14 @@ def build(problem: Problem, method, steering=None, guess=None):
         "total_loss": (losses, scale[iV]),
     }[qty]
     sign = -1.0 if sense == "maximize" else 1.0
-    J = sign * quantity / qscale + CONTROL_SMOOTHING * smoothing
+    J = sign * quantity / qscale
+    if elastic:
+        J = 1e-4 * J + sum(ca.sum1(ca.vec(sl[1])) for sl in slacks)
 
     z, lbx, ubx, x0 = V.vector()
+    for k, sl in enumerate(slacks):
+        extract_items_slack = sl[1]
+        slacks[k] = sl + (ca.Function("slack", [z], [extract_items_slack]),)
     extract_items = {"objective": quantity, "v_po": v_po if v_po is not None else 0,
                      "delta": delta if delta is not None else 0}
     for k, v in quad_terms.items():
@@ -488,7 +504,7 @@ def build(problem: Problem, method, steering=None, guess=None):
                                            for v in extract_items.values()], ["z"], keys)
     g = ca.vertcat(*C.g)
     built = _Built({"x": z, "f": J, "g": g}, lbx, ubx, x0, np.concatenate(C.lb),
-                   np.concatenate(C.ub), C, extract, keys, qscale, sign, defect_blocks)
+                   np.concatenate(C.ub), C, extract, keys, qscale, sign, defect_blocks, slacks)
     return built, plan, traj
 
 
@@ -558,6 +574,10 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
         "Solve_Succeeded", "Solved_To_Acceptable_Level")
     sol = _solution(problem, method, steering, plan, built, res, status, success,
                     int(stats.get("iter_count", -1)), build_s, solve_s)
+    if not success:
+        found = _elastic_diagnosis(problem, method, steering, opts)
+        if found:
+            sol = replace(sol, diagnosis=found)
     return _with_resimulation(sol) if resimulate and success else sol
 
 
@@ -639,6 +659,32 @@ def _diagnose(built, g, z):
                     f"{name} by {amount:.3g} {unit}{where}".replace("  ", " ")))
     out.sort(key=lambda a: -a[0])
     return tuple(msg for _, msg in out[:5])
+
+
+def _elastic_diagnosis(problem, method, steering, opts):
+    """Least-violation re-solve: the path limits and targets that cannot hold, by how much
+    and when, e.g. ``q exceeds max_dynamic_pressure by 18 kPa between t = 55 s and 80 s``.
+    Empty if the elastic problem does not converge either."""
+    built, _, _ = build(problem, method, steering, elastic=True)
+    solver = ca.nlpsol("elastic", "ipopt", built.nlp, {"ipopt": opts, "print_time": False,
+                                                         "error_on_fail": False})
+    res = solver(x0=built.x0, lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg)
+    if not solver.stats().get("success", False):
+        return ()
+    z = np.asarray(res["x"]).ravel()
+    found = []
+    for name, _expr, scale, t_pts, unit, fn in built.slacks:
+        sl = np.asarray(fn(z)).ravel()
+        if sl.size == 0 or sl.max() <= 1e-5:
+            continue
+        k = np.flatnonzero(sl > 1e-5)
+        where = ""
+        if t_pts is not None:
+            tt = np.asarray(ca.Function("t", [built.nlp["x"]], [t_pts])(z)).ravel()
+            where = f" between t = {tt[k[0]]:.1f} s and {tt[k[-1]]:.1f} s"
+        found.append((sl.max(), f"{name} by {sl.max() * scale:.3g} {unit}{where}".strip()))
+    found.sort(key=lambda a: -a[0])
+    return tuple(msg for _, msg in found)
 
 
 def _guess_from_solution(problem, sol, steering):

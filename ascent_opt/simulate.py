@@ -20,7 +20,7 @@ import numpy as np
 
 from . import dynamics
 from .earth import local_frame, pad_state
-from .losses import LOSS_TERMS, LossBudget
+from .losses import LOSS_SERIES, LossBudget
 from .problem import Guidance, Problem
 from .signals import names
 from .smooth import safe_norm
@@ -197,7 +197,7 @@ class _Flight:
     problem: Problem
     t: float
     x: np.ndarray
-    loss: np.ndarray = field(default_factory=lambda: np.zeros(len(LOSS_TERMS)))
+    loss: np.ndarray = field(default_factory=lambda: np.zeros(len(LOSS_SERIES)))
     chunks: list = field(default_factory=list)
     events: list = field(default_factory=list)
     phase_names: list = field(default_factory=list)
@@ -251,7 +251,7 @@ class _Flight:
         series = dict(out)
         series.update({n: xs[i] for i, n in enumerate(names(model.states))})
         series.update({n: us[i] for i, n in enumerate(names(model.controls))})
-        series.update({n: self.loss[i] + qs[i] for i, n in enumerate(LOSS_TERMS)})
+        series.update({n: self.loss[i] + qs[i] for i, n in enumerate(LOSS_SERIES)})
         self.phase_names.append(name)
         self.chunks.append((ts, series))
         self.t, self.x, self.loss = float(ts[-1]), xs[:, -1].copy(), self.loss + qs[:, -1]
@@ -271,7 +271,7 @@ def _illinois(g_at, g_left, step, max_iter=60):
         if not a < c < b:
             c = 0.5 * (a + b)
         gc, xc, qc = g_at(c)
-        if gc > 0:
+        if gc >= 0:
             b, gb, xb, qb = c, gc, xc, qc
             ga = ga * 0.5 if side == 1 else ga
             side = 1
@@ -405,7 +405,7 @@ def _trajectory(fl, ended):
         rotation = 0.0
     else:
         speed = series["speed"]
-        v0_rel = series["air_speed"][0]
+        v0_rel = float(np.linalg.norm(np.asarray(model_for(problem).air_velocity(x0))))
         rotation = float(np.linalg.norm(x0[3:6])) - v0_rel
     loss = fl.loss
     budget = LossBudget(

@@ -22,7 +22,8 @@ class Trajectory:
     Series are sampled at ``time`` (s); a phase boundary appears twice (before
     and after a jump such as the pitch-over kick or a staging mass drop).
     ``series`` holds every state, control and model output by name, plus the
-    cumulative loss integrals ``ideal``, ``gravity``, ``drag``, ``steering`` (m/s).
+    cumulative loss integrals ``ideal_dv``, ``gravity_loss``, ``drag_loss`` and
+    ``steering_loss`` (m/s).
     """
 
     model: str
@@ -36,8 +37,15 @@ class Trajectory:
     message: str = ""
 
     def __post_init__(self):
+        self._freeze()
+
+    def _freeze(self):
         for a in (self.time, self.phase, *self.series.values()):
             a.setflags(write=False)
+
+    def __setstate__(self, state):  # unpickled arrays come back writable
+        self.__dict__.update(state)
+        self._freeze()
 
     def __getitem__(self, name):
         """The series called ``name`` (state, control, output or loss), SI units."""

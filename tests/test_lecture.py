@@ -118,7 +118,7 @@ def test_gravity_and_drag_example():
     g = with_drag["gamma"]
     trapezoid = np.concatenate([[0.0], np.cumsum(0.5 * G * (np.sin(g[1:]) + np.sin(g[:-1]))
                                                  * np.diff(with_drag.time))])
-    np.testing.assert_allclose(with_drag["gravity"], trapezoid, rtol=1e-3, atol=1e-3)
+    np.testing.assert_allclose(with_drag["gravity_loss"], trapezoid, rtol=1e-3, atol=1e-3)
     print(f"\nT/W 2 example at 100 s: V = {with_drag['V'][-1]:.1f} m/s "
           f"(C_D = 0: {no_drag['V'][-1]:.1f}), gamma = {gamma_end:.1f} deg, "
           f"h = {with_drag['altitude'][-1] / 1e3:.1f} km, gravity loss "

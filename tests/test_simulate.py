@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from ascent_opt.earth import Earth, LaunchSite
+from ascent_opt.losses import LOSS_SERIES
 from ascent_opt.problem import Guidance, Problem
 from ascent_opt.simulate import model_for, simulate, stage_parameters
-from ascent_opt.losses import LOSS_TERMS
 from ascent_opt.vehicle import Stage, Vehicle
 
 G0 = 9.80665
@@ -63,7 +63,7 @@ BUDGET_CASES = [
 @pytest.mark.parametrize(("model", "two", "table", "bp", "program"), BUDGET_CASES)
 def test_loss_budget_closes(model, two, table, bp, program):
     """ideal - gravity - drag - steering + rotation == achieved, within 0.1 % of the ideal
-    delta-V as specified, and in fact within 1e-6 relative (observed 1e-13 .. 1e-8: the
+    delta-V as specified, and in fact within 1e-6 relative (observed 1e-12 .. 2e-8: the
     budget is exact for the model, only integration error remains)."""
     tr = simulate(problem(model, two, table, bp, program))
     assert tr.message == "burn-out"
@@ -81,7 +81,7 @@ def test_loss_budget_closes(model, two, table, bp, program):
                                            * math.cos(math.radians(28.5)), abs=2e-3)
     # the cumulative loss series end at the budget's numbers; the round model's steering
     # budget also holds the inertial speed change at the instantaneous pitch-over kick
-    ideal, gravity, drag, steering = (tr[n][-1] for n in LOSS_TERMS)
+    ideal, gravity, drag, steering = (tr[n][-1] for n in LOSS_SERIES)
     assert (ideal, gravity, drag) == pytest.approx((b.ideal, b.gravity, b.drag), rel=1e-12)
     speed = tr["speed"] if model == "round" else tr["V"]
     ends = np.flatnonzero(np.diff(tr.phase)) if model == "round" else []
@@ -133,7 +133,6 @@ ILLINOIS_BUG = (
 )
 
 
-@pytest.mark.xfail(strict=True, reason=ILLINOIS_BUG)
 def test_event_locator_returns_exact_root():
     """On g(dt) = dt - 0.25 over (0, 1] the first secant step lands on the root exactly
     (c = 1 - 0.75 / 1.0 = 0.25, g = 0.0); the locator must return 0.25, not the bracket
@@ -204,9 +203,6 @@ def test_stop_altitude_event(case):
     assert h[-1] - stop <= h[-2] - h[-3]
 
 
-@pytest.mark.xfail(strict=True, reason=ILLINOIS_BUG + (
-    "; on this sweep 12 of 48 checks miss (stop altitude by up to 1.5e-2 m, pitch-over "
-    "speed by up to 1.6e-5 m/s)"))
 def test_events_located_to_spec():
     """Over 24 flights (flat/round, 1/2 stages, stop at 5/40/120 km, pitch-over at 40/60
     m/s, C_D table and back-pressure): the pitch-over happens at the pitch-over speed to
@@ -302,7 +298,7 @@ def two_stage():
 
 def test_trajectory_is_immutable(two_stage):
     tr = two_stage
-    for name in ("V", "altitude", "dynamic_pressure", "gravity"):
+    for name in ("V", "altitude", "dynamic_pressure", "gravity_loss"):
         with pytest.raises(ValueError, match="read-only"):
             tr[name][0] = 1.0
     with pytest.raises(ValueError, match="read-only"):
@@ -346,10 +342,6 @@ def test_trajectory_summary(two_stage):
     assert [e["name"] for e in s["events"]] == ["pitchover", "burnout", "staging", "burnout"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "name collision: simulate._Flight.segment writes the cumulative loss series "
-    "LOSS_TERMS = (ideal, gravity, drag, steering) over the model output 'drag' (N), so "
-    "trajectory['drag'] is the drag loss in m/s; rename the loss series (e.g. 'drag_loss')"))
 def test_drag_series_is_the_drag_force(two_stage):
     """The ``drag`` series is the model output drag (N), C_D(M) q S."""
     tr = two_stage
@@ -404,10 +396,6 @@ def test_process_pool_matches_serial():
         _series_equal(a, b)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "Trajectory.__post_init__ marks arrays read-only, but unpickling (e.g. a result coming "
-    "back from a process pool) does not run it, so the copy is writable; restore the flags "
-    "in __setstate__ (or __reduce__)"))
 def test_unpickled_trajectory_is_immutable(two_stage):
     tr = pickle.loads(pickle.dumps(two_stage))
     with pytest.raises(ValueError, match="read-only"):
