@@ -3,7 +3,8 @@
 ::
 
     ascent-opt simulate [PROBLEM] [--json] [--out FILE.json] [--plot FILE.png]
-    ascent-opt solve [PROBLEM] [--method hs|lgr|trapezoidal] [--nodes N] [--steering MODE] [--json] ...
+    ascent-opt solve [PROBLEM] [--method hs|lgr|trapezoidal] [--nodes N] [--steering MODE]
+                     [--json] [--out FILE.json] [--plot FILE.png] [--log FILE]
     ascent-opt validate [PROBLEM] [--json]
     ascent-opt list [--json]
 
@@ -12,8 +13,9 @@ it defaults to the demo problem ``two_stage``.
 
 Exit status: 0 on success, 1 on a failed solve (IPOPT did not converge; the JSON is
 still printed with ``"success": false``, the status and the diagnosis), 2 on bad input
-(an invalid or missing problem, a file that cannot be written, or a usage error). Bad input is reported as one line
-``ascent-opt: error: <message>`` on stderr, never as a traceback.
+(an invalid or missing problem, a file that cannot be written, or a usage error). Bad
+input is reported as one line ``ascent-opt: error: <message>`` on stderr, never as a
+traceback.
 
 Adding a subcommand takes one ``_cmd_<name>(args) -> int`` function and one parser
 block in :func:`build_parser`; loading, error reporting and JSON output are shared.

@@ -237,10 +237,6 @@ class _Cons:
         self.n += n
 
 
-def _ca_vec(x):
-    return x
-
-
 @dataclass
 class _Built:
     nlp: dict
@@ -327,16 +323,20 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False):
     slacks = []  # (name, slack expr, scale, times, unit) of elastic constraints
 
     def limit(name, expr, lb, ub, scale=1.0, times=None, unit=""):
-        """A path limit or target: hard, or elastic with slacks."""
+        """A path limit or target: hard, or elastic with one slack (its largest excess).
+
+        Elastic targets cost 100 times more than path limits, so a least-violation
+        solution reports the limit that cannot hold rather than a missed target.
+        """
         if not elastic:
             C.add(name, expr, lb, ub, scale, times, unit)
             return
         expr = ca.vec(expr)
-        n = expr.numel()
-        s_up = V.add((n,), 0.0, np.inf, 0.0, 1.0) if np.isfinite(ub) else 0
-        s_lo = V.add((n,), 0.0, np.inf, 0.0, 1.0) if np.isfinite(lb) else 0
+        s_up = V.add((1,), 0.0, np.inf, 0.0, 1.0) if np.isfinite(ub) else 0
+        s_lo = V.add((1,), 0.0, np.inf, 0.0, 1.0) if np.isfinite(lb) and lb == ub else 0
         C.add(name, expr - s_up + s_lo, lb, ub, scale, times, unit)
-        slacks.append((name, s_up + s_lo, scale, times, unit))
+        weight = 1.0 if times is not None else 100.0
+        slacks.append((name, s_up + s_lo, scale, times, unit, weight, len(C.blocks) - 1))
 
     traj, guesses, t_po = guess if guess is not None else _guess(problem, plan, steering)
     phys = sim.state_scale(problem)
@@ -380,7 +380,6 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False):
         # state guess
         xg = np.vstack([np.interp(tr_t[0] + tau_x * (tr_t[-1] - tr_t[0]), tr_t,
                                   traj[n][idx]) for n in names(mdl.states)])
-        m_start = problem.vehicle.mass_at_ignition(ph.stage) if i == 0 else -np.inf
         lbx = np.full(nx, -np.inf)
         ubx = np.full(nx, np.inf)
         lbx[iV] = 0.0
@@ -388,7 +387,6 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False):
         lbx[ih] = min(0.0, problem.initial.altitude)
         lbx[im] = ph.min_mass
         ubx[im] = problem.vehicle.mass_at_ignition(ph.stage)
-        del m_start
         X = V.add((nx, len(tau_x)), lbx, ubx, np.clip(xg, lbx[:, None], ubx[:, None]), scale)
         # controls
         nu_pts = len(tau_u)
@@ -480,12 +478,10 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False):
     sign = -1.0 if sense == "maximize" else 1.0
     J = sign * quantity / qscale
     if elastic:
-        J = 1e-4 * J + sum(ca.sum1(ca.vec(sl[1])) for sl in slacks)
+        J = 1e-4 * J + sum(sl[5] * sl[1] for sl in slacks)
 
     z, lbx, ubx, x0 = V.vector()
-    for k, sl in enumerate(slacks):
-        extract_items_slack = sl[1]
-        slacks[k] = sl + (ca.Function("slack", [z], [extract_items_slack]),)
+    slacks = [sl + (ca.Function("slack", [z], [sl[1]]),) for sl in slacks]
     extract_items = {"objective": quantity, "v_po": v_po if v_po is not None else 0,
                      "delta": delta if delta is not None else 0}
     for k, v in quad_terms.items():
@@ -672,17 +668,20 @@ def _elastic_diagnosis(problem, method, steering, opts):
     if not solver.stats().get("success", False):
         return ()
     z = np.asarray(res["x"]).ravel()
-    found = []
-    for name, _expr, scale, t_pts, unit, fn in built.slacks:
-        sl = np.asarray(fn(z)).ravel()
-        if sl.size == 0 or sl.max() <= 1e-5:
+    found = []  # an elastic row holds value - slack <= bound: at the relaxed limit, g = bound
+    g = np.asarray(res["g"]).ravel()
+    for name, _expr, scale, t_pts, unit, _w, block, fn in built.slacks:
+        excess = float(np.asarray(fn(z)).ravel()[0])
+        if excess <= 1e-5:
             continue
-        k = np.flatnonzero(sl > 1e-5)
         where = ""
-        if t_pts is not None:
+        if t_pts is not None:  # the span where the relaxed limit is reached
+            rows = built.cons.blocks[block][1]
+            k = np.flatnonzero(g[rows] >= built.ubg[rows] - 1e-4)
             tt = np.asarray(ca.Function("t", [built.nlp["x"]], [t_pts])(z)).ravel()
-            where = f" between t = {tt[k[0]]:.1f} s and {tt[k[-1]]:.1f} s"
-        found.append((sl.max(), f"{name} by {sl.max() * scale:.3g} {unit}{where}".strip()))
+            if k.size:
+                where = f" between t = {tt[k[0]]:.1f} s and {tt[k[-1]]:.1f} s"
+        found.append((excess, f"{name} by {excess * scale:.3g} {unit}{where}".strip()))
     found.sort(key=lambda a: -a[0])
     return tuple(msg for _, msg in found)
 
@@ -712,4 +711,5 @@ def _with_resimulation(sol):
                    resim_max_path_violation=max(worst, 0.0) if np.isfinite(worst) else 0.0)
 
 
-__all__ = ["HermiteSimpson", "Radau", "Trapezoidal", "solve", "Solution", "SolveError", "plan_phases"]
+__all__ = ["HermiteSimpson", "Radau", "Trapezoidal", "solve", "Solution", "SolveError",
+           "plan_phases"]
