@@ -352,9 +352,10 @@ def fly_controls(solution) -> Trajectory:
     """Re-fly an optimizer solution open loop with CVODES, from the initial state.
 
     The throttle and steering follow the transcription's control interpolant; the
-    phase durations, the pitch-over kick and the staging drops are the solution's. Free steering is flown as the pitch attitude theta = gamma + alpha
-    of the nodes (as a vehicle flies a pitch program): holding alpha instead would
-    make the re-flight diverge from gamma's unstable near-vertical dynamics.
+    phase durations, the pitch-over kick and the staging drops are the solution's.
+    Free steering is flown as the pitch attitude theta = gamma + alpha of the nodes
+    (as a vehicle flies a pitch program): holding alpha instead would make the
+    re-flight diverge from gamma's unstable near-vertical dynamics.
     """
     problem = solution.problem
     fl = _Flight(problem, 0.0, initial_state(problem))
