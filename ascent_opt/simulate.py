@@ -28,7 +28,7 @@ from .trajectory import Event, Trajectory
 
 N_GRID = 201  # output points per segment
 CONTROL_SAMPLES = 4  # samples per control-node interval when re-flying optimal controls
-TOL = 1e-10  # CVODES relative and absolute tolerance (states scaled to order one)
+TOL = 1e-9  # CVODES relative and absolute tolerance (states scaled to order one)
 
 
 # ---------------------------------------------------------------- problem -> model data
@@ -146,7 +146,8 @@ def _law(model, kind, t, x, w, table):
 class _Integrators:
     grid: ca.Function  # normalized time [0, 1], output at N_GRID points
     step: ca.Function  # normalized time [0, 1], end point only
-    controls: ca.Function  # u(t, x, w)
+    evaluate: ca.Function  # (t, x, w, p) -> (u, every model output stacked)
+    output_names: tuple
 
 
 @lru_cache(maxsize=64)
@@ -154,7 +155,8 @@ def _integrators(model, kind, table=()):
     """CVODES integrators of ``x' = f(t, x, law(t, x, w), p)`` plus the loss quadratures.
 
     Parameters of the integrators: ``[t0, dt, scale (nx), p, w]``; the state is
-    ``z = x / scale`` and time ``t = t0 + tau dt`` with tau in [0, 1].
+    ``z = x / scale`` and time ``t = t0 + tau dt`` with tau in [0, 1]. Adams
+    steps with functional iteration: the flight is not stiff, so no Jacobian is needed.
     """
     nx, npar, nw = model.nx, len(model.parameters), _law_size(model, kind, table)
     tau, t0, dt = ca.SX.sym("tau"), ca.SX.sym("t0"), ca.SX.sym("dt")
@@ -169,12 +171,17 @@ def _integrators(model, kind, table=()):
         "ode": dt * res["xdot"] / s,
         "quad": dt * ca.vertcat(*[res[n] for n in dynamics.LOSS_RATES]),
     }
-    opts = {"abstol": TOL, "reltol": TOL, "max_num_steps": 200000}
+    opts = {"abstol": TOL, "reltol": TOL, "max_num_steps": 200000,
+            "linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional",
+            "quad_err_con": True}
     grid = ca.integrator("grid", "cvodes", dae, 0.0, np.linspace(0, 1, N_GRID), opts)
     step = ca.integrator("step", "cvodes", dae, 0.0, 1.0, opts)
     ts, xs = ca.SX.sym("t"), ca.SX.sym("x", nx)
-    controls = ca.Function("u", [ts, xs, w], [_law(model, kind, ts, xs, w, table)])
-    return _Integrators(grid, step, controls)
+    u = _law(model, kind, ts, xs, w, table)
+    out = model.f(t=ts, x=xs, u=u, p=p)
+    out_names = tuple(n for n in model.f.name_out() if n != "xdot")
+    evaluate = ca.Function("evaluate", [ts, xs, w, p], [u, ca.vertcat(*[out[n] for n in out_names])])
+    return _Integrators(grid, step, evaluate, out_names)
 
 
 # ---------------------------------------------------------------- flying
@@ -202,8 +209,13 @@ class _Flight:
     events: list = field(default_factory=list)
     phase_names: list = field(default_factory=list)
 
-    def segment(self, name, stage, kind, w, duration, vertical=False, stops=(), table=()):
-        """Fly one segment; return the name of the stop that ended it, or None."""
+    def segment(self, name, stage, kind, w, duration, vertical=False, stops=(), table=(),
+                horizon=None):
+        """Fly one segment; return the name of the stop that ended it, or None.
+
+        ``horizon`` (s) integrates in pieces of at most that length, so a stop expected
+        early (the pitch-over speed) does not cost an integration over the whole burn.
+        """
         problem = self.problem
         model = model_for(problem, stage)
         if kind == "pitch_table":
@@ -212,64 +224,92 @@ class _Flight:
         p = stage_parameters(problem, stage, vertical)
         scale = state_scale(problem)
         w = np.atleast_1d(np.asarray(w, dtype=float))
+        iout = {n: i for i, n in enumerate(integ.output_names)}
 
         def run(fn, t0, z0, dt):
             sol = fn(x0=z0, p=np.concatenate([[t0, dt], scale, p, w]))
             return np.asarray(sol["xf"]) * scale[:, None], np.asarray(sol["qf"])
 
         def evaluate(ts, xs):
-            us = np.asarray(integ.controls(np.atleast_2d(ts), xs, w))
-            res = model.f(t=np.atleast_2d(ts), x=xs, u=us, p=p)
-            return us, {k: np.asarray(v).ravel() for k, v in res.items() if k != "xdot"}
+            u, out = integ.evaluate(np.atleast_2d(ts), xs, w, p)
+            return np.asarray(u), np.asarray(out)
 
-        xs, qs = run(integ.grid, self.t, self.x / scale, duration)
-        ts = self.t + np.linspace(0.0, 1.0, N_GRID) * duration
-        hit = None
-        if stops and duration > 0:
-            _, out = evaluate(ts, xs)
-            g = np.array([[s.direction * (out[s.output][k] - s.level) for s in stops]
-                          for k in range(N_GRID)])
-            crossed = np.argwhere((g[:-1] <= 0) & (g[1:] > 0))
-            if g[0].max() > 0:  # already past a stop at the start: it happens at once
-                hit, k = stops[int(np.argmax(g[0]))], 0
-                ts, xs, qs = ts[:1], xs[:, :1], qs[:, :1]
-            elif crossed.size:
-                k = int(crossed[:, 0].min())
-                hit = stops[int(crossed[crossed[:, 0] == k][0, 1])]
+        def stop_values(out):
+            return np.array([s.direction * (out[iout[s.output]] - s.level) for s in stops]).T
 
-                def g_at(dt):
-                    xe, qe = run(integ.step, ts[k], xs[:, k] / scale, dt)
-                    _, oe = evaluate([ts[k] + dt], xe)
-                    return hit.direction * (oe[hit.output][0] - hit.level), xe, qe
+        pieces, hit, t_end = [], None, self.t + duration
+        x, t, loss = self.x, self.t, np.zeros(len(LOSS_SERIES))
+        while hit is None:
+            dur = t_end - t if horizon is None else min(horizon, t_end - t)
+            xs, qs = run(integ.grid, t, x / scale, dur)
+            ts = t + np.linspace(0.0, 1.0, N_GRID) * dur
+            us, out = evaluate(ts, xs)
+            if stops and dur > 0:
+                g = stop_values(out)
+                crossed = np.argwhere((g[:-1] <= 0) & (g[1:] > 0))
+                if g[0].max() > 0 and not pieces:  # already past a stop: it happens at once
+                    hit, k = stops[int(np.argmax(g[0]))], 0
+                    ts, xs, qs, us, out = ts[:1], xs[:, :1], qs[:, :1], us[:, :1], out[:, :1]
+                elif crossed.size:
+                    k = int(crossed[:, 0].min())
+                    j = int(crossed[crossed[:, 0] == k][0, 1])
+                    hit = stops[j]
 
-                dt_hit, x_hit, q_hit = _illinois(g_at, g[k, stops.index(hit)],
-                                                 duration / (N_GRID - 1))
-                ts = np.append(ts[: k + 1], ts[k] + dt_hit)
-                xs = np.column_stack([xs[:, : k + 1], x_hit])
-                qs = np.column_stack([qs[:, : k + 1], qs[:, k : k + 1] + q_hit])
-        us, out = evaluate(ts, xs)
-        series = dict(out)
+                    def g_at(dt, k=k, ts=ts, xs=xs):
+                        xe, qe = run(integ.step, ts[k], xs[:, k] / scale, dt)
+                        _, oe = evaluate([ts[k] + dt], xe)
+                        return stop_values(oe)[0, stops.index(hit)], xe, qe
+
+                    dt_hit, x_hit, q_hit = _locate(g_at, ts, g[:, j], k)
+                    ts = np.append(ts[: k + 1], ts[k] + dt_hit)
+                    xs = np.column_stack([xs[:, : k + 1], x_hit])
+                    qs = np.column_stack([qs[:, : k + 1], qs[:, k : k + 1] + q_hit])
+                    u_hit, out_hit = evaluate(ts[-1:], xs[:, -1:])
+                    us = np.column_stack([us[:, : k + 1], u_hit])
+                    out = np.column_stack([out[:, : k + 1], out_hit])
+            first = 1 if pieces else 0  # a piece starts where the last one ended
+            pieces.append((ts[first:], xs[:, first:], us[:, first:], out[:, first:],
+                           loss[:, None] + qs[:, first:]))
+            t, x, loss = float(ts[-1]), xs[:, -1].copy(), loss + qs[:, -1]
+            if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
+                break
+        ts, xs, us, out, qs = (np.concatenate(a, axis=-1) for a in zip(*pieces, strict=True))
+        series = {n: out[i] for i, n in enumerate(integ.output_names)}
         series.update({n: xs[i] for i, n in enumerate(names(model.states))})
         series.update({n: us[i] for i, n in enumerate(names(model.controls))})
         series.update({n: self.loss[i] + qs[i] for i, n in enumerate(LOSS_SERIES)})
         self.phase_names.append(name)
         self.chunks.append((ts, series))
-        self.t, self.x, self.loss = float(ts[-1]), xs[:, -1].copy(), self.loss + qs[:, -1]
+        self.t, self.x, self.loss = t, x, self.loss + loss
         if hit is not None:
             self.events.append(Event(hit.name, self.t))
         return hit.name if hit is not None else None
 
 
-def _illinois(g_at, g_left, step, max_iter=60):
-    """Root of g on (0, step] given g(0) = g_left <= 0 < g(step): the Illinois method."""
-    a, ga = 0.0, g_left
-    b = step
-    gb, xb, qb = g_at(b)
+def _locate(g_at, ts, g, k, max_iter=30):
+    """Time after ``ts[k]`` where g crosses zero upward in (ts[k], ts[k+1]].
+
+    Starts from the cubic through the grid values around the crossing, then an
+    Illinois (safeguarded secant) iteration on integrations from ``ts[k]``; stops
+    when |g| < 1e-11 of its change over the grid step.
+    """
+    h = ts[k + 1] - ts[k]
+    lo, hi = max(k - 1, 0), min(k + 3, len(ts))
+    a, ga, b, gb = 0.0, g[k], h, g[k + 1]
+    xb = qb = None
+    tol = 1e-11 * (gb - ga)
+    if hi - lo >= 4:
+        poly = np.polynomial.Polynomial.fit(ts[lo:hi] - ts[k], g[lo:hi], 3)
+        roots = [r.real for r in poly.roots() if abs(r.imag) < 1e-12 and 0 < r.real <= h]
+        c = min(roots) if roots else None
+    else:
+        c = None
     side = 0
     for _ in range(max_iter):
-        c = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
-        if not a < c < b:
-            c = 0.5 * (a + b)
+        if c is None or not a < c <= b:
+            c = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
+            if not a < c < b:
+                c = 0.5 * (a + b)
         gc, xc, qc = g_at(c)
         if gc >= 0:
             b, gb, xb, qb = c, gc, xc, qc
@@ -279,8 +319,13 @@ def _illinois(g_at, g_left, step, max_iter=60):
             a, ga = c, gc
             gb = gb * 0.5 if side == -1 else gb
             side = -1
-        if b - a < 1e-10 * step or gc == 0:
+        if abs(gc) <= tol or b - a < 1e-12 * h:
+            if gc < 0:  # land on the far side of the crossing
+                continue
             break
+        c = None
+    if xb is None:
+        gb, xb, qb = g_at(b)
     return b, xb[:, -1], qb[:, -1:]
 
 
@@ -337,7 +382,8 @@ def _first_stage_turn(fl, g, stops, t_out):
                                stops=stops)
         return ended
     rise = stops + (_Stop("pitchover", "air_speed", g.pitchover_speed, 1),)
-    ended = fl.segment("vertical_rise", 0, kind, g.throttle, t_out - fl.t, True, rise)
+    ended = fl.segment("vertical_rise", 0, kind, g.throttle, t_out - fl.t, True, rise,
+                       horizon=_rise_time_estimate(problem, fl.x, g))
     if ended != "pitchover":
         return ended
     if g.program == "gravity_turn":
@@ -383,6 +429,16 @@ def fly_controls(solution) -> Trajectory:
             fl.x[-1] -= ph.drop_after
             fl.events.append(Event("staging", fl.t))
     return _trajectory(fl, None)
+
+
+def _rise_time_estimate(problem, x, g):
+    """Three times the time to reach the pitch-over speed at the lift-off acceleration (s)."""
+    s = problem.vehicle.stages[0]
+    thrust = s.thrust_vac if s.thrust_sl is None else s.thrust_sl
+    acc = g.throttle * thrust / x[-1] - problem.earth.g0
+    speed = x[0] if problem.model == "flat" else 0.0
+    need = max(g.pitchover_speed - speed, 1e-3)
+    return 3.0 * need / max(acc, 1e-2 * problem.earth.g0)
 
 
 def _flight_path_angle(problem, x):

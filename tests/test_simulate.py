@@ -126,25 +126,26 @@ def _lecture_like(drag_coefficient):
                    guidance=Guidance(pitchover_speed=50.0, pitchover_angle=2.0))
 
 
-ILLINOIS_BUG = (
-    "simulate._illinois: when an iterate c hits g(c) == 0 exactly it moves the left end "
-    "a = c, breaks, and returns the stale right bracket b (anywhere up to one output-grid "
-    "step past the root); fix: `if gc >= 0:` so the exact root becomes b"
-)
-
-
 def test_event_locator_returns_exact_root():
-    """On g(dt) = dt - 0.25 over (0, 1] the first secant step lands on the root exactly
-    (c = 1 - 0.75 / 1.0 = 0.25, g = 0.0); the locator must return 0.25, not the bracket
-    end 1.0."""
-    from ascent_opt.simulate import _illinois
+    """On g(dt) = dt - 0.25 sampled on a grid the locator returns 0.25: the cubic through
+    the grid values is exact for a linear g, and an exact hit g = 0 ends the search on the
+    root, not on a bracket end."""
+    from ascent_opt.simulate import _locate
 
     def g_at(dt):
         return dt - 0.25, np.array([[dt]]), np.array([[dt]])
 
-    dt, x, q = _illinois(g_at, -0.25, 1.0)
+    ts = np.array([-1.0, 0.0, 1.0, 2.0])
+    dt, x, q = _locate(g_at, ts, ts - 0.25, 1)
     assert dt == pytest.approx(0.25, abs=1e-12)
     assert x[0] == pytest.approx(0.25, abs=1e-12)
+
+    def g_curved(dt):  # a crossing the cubic guess misses: the iteration must finish it
+        return np.expm1(3 * dt) - 1.0, np.array([[dt]]), np.array([[dt]])
+
+    grid = np.array([-1.0, 0.0, 1.0, 2.0])
+    dt, x, q = _locate(g_curved, grid, np.expm1(3 * grid) - 1.0, 1)
+    assert dt == pytest.approx(np.log(2.0) / 3, rel=1e-9)
 
 
 PITCHOVER_CASES = [
