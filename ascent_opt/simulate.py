@@ -180,7 +180,8 @@ def _integrators(model, kind, table=()):
     u = _law(model, kind, ts, xs, w, table)
     out = model.f(t=ts, x=xs, u=u, p=p)
     out_names = tuple(n for n in model.f.name_out() if n != "xdot")
-    evaluate = ca.Function("evaluate", [ts, xs, w, p], [u, ca.vertcat(*[out[n] for n in out_names])])
+    stacked = ca.vertcat(*[out[n] for n in out_names])
+    evaluate = ca.Function("evaluate", [ts, xs, w, p], [u, stacked])
     return _Integrators(grid, step, evaluate, out_names)
 
 
@@ -255,10 +256,10 @@ class _Flight:
                     j = int(crossed[crossed[:, 0] == k][0, 1])
                     hit = stops[j]
 
-                    def g_at(dt, k=k, ts=ts, xs=xs):
+                    def g_at(dt, k=k, ts=ts, xs=xs, j=j):
                         xe, qe = run(integ.step, ts[k], xs[:, k] / scale, dt)
                         _, oe = evaluate([ts[k] + dt], xe)
-                        return stop_values(oe)[0, stops.index(hit)], xe, qe
+                        return stop_values(oe)[0, j], xe, qe
 
                     dt_hit, x_hit, q_hit = _locate(g_at, ts, g[:, j], k)
                     ts = np.append(ts[: k + 1], ts[k] + dt_hit)
