@@ -305,12 +305,13 @@ def _window(traj, t0, t1, after_jump=True):
     return ts[idx], idx
 
 
-def build(problem: Problem, method, steering=None, guess=None, elastic=False):
+def build(problem: Problem, method, steering=None, guess=None, elastic=False, objective=None):
     """Assemble the NLP (no solve). Returns the internal build and its plan.
 
     ``elastic=True`` gives every path limit and target a non-negative slack and
     minimizes the slacks instead: the least violation of an infeasible problem,
-    read back by :func:`_diagnose` as named physical violations.
+    read back by :func:`_diagnose` as named physical violations. ``objective`` is a
+    callable of the final quantities (see :func:`solve`) replacing ``problem.objective``.
     """
     steering = steering or problem.steering
     plan = plan_phases(problem, steering)
@@ -453,29 +454,41 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False):
 
     limit("total time exceeds max_time", dur_total / problem.max_time, 0.0, 1.0,
           scale=problem.max_time, unit="s")
-    tg = problem.target
     x_end = prev_end
-    if tg.altitude is not None:
-        limit("final altitude misses target.altitude", (x_end[ih] - tg.altitude) / scale[ih],
-              0.0, 0.0, scale=scale[ih], unit="m")
-    if tg.speed is not None:
-        limit("final speed misses target.speed", (x_end[iV] - tg.speed) / scale[iV], 0.0, 0.0,
-              scale=scale[iV], unit="m/s")
-    if tg.flight_path_angle is not None:
-        limit("final flight-path angle misses target.flight_path_angle", x_end[igam]
-              - math.radians(tg.flight_path_angle), 0.0, 0.0, scale=180 / math.pi, unit="deg")
+    for field_name, i_state, unit, to_si in (("altitude", ih, "m", 1.0),
+                                             ("speed", iV, "m/s", 1.0),
+                                             ("flight_path_angle", igam, "deg", math.pi / 180)):
+        target = getattr(problem.target, field_name)
+        if target is None:
+            continue
+        lo, hi = (target, target) if np.isscalar(target) else target
+        ref = scale[i_state]
+        limit(f"final {field_name.replace('_', ' ')} misses target.{field_name}",
+              x_end[i_state] / ref, lo * to_si / ref, hi * to_si / ref, scale=ref / to_si,
+              unit=unit)
 
-    sense, qty = parse_objective(problem.objective)
     losses = quad_terms["gravity_loss_rate"] + quad_terms["drag_loss_rate"] + \
         quad_terms["steering_loss_rate"]
-    quantity, qscale = {
-        "final_mass": (x_end[im], problem.vehicle.liftoff_mass),
-        "final_speed": (x_end[iV], scale[iV]),
-        "final_altitude": (x_end[ih], scale[ih]),
-        "final_time": (dur_total, t_total_guess),
-        "total_loss": (losses, scale[iV]),
-    }[qty]
-    sign = -1.0 if sense == "maximize" else 1.0
+    final = {n: x_end[model.index(n)] for n in names(model.states)}
+    final.update(final_time=dur_total, total_loss=losses, ideal=quad_terms["ideal_rate"],
+                 gravity_loss=quad_terms["gravity_loss_rate"],
+                 drag_loss=quad_terms["drag_loss_rate"],
+                 steering_loss=quad_terms["steering_loss_rate"])
+    if objective is None:
+        sense, qty = parse_objective(problem.objective)
+        quantity, qscale = {
+            "final_mass": (x_end[im], problem.vehicle.liftoff_mass),
+            "final_speed": (x_end[iV], scale[iV]),
+            "final_altitude": (x_end[ih], scale[ih]),
+            "final_time": (dur_total, t_total_guess),
+            "total_loss": (losses, scale[iV]),
+        }[qty]
+        sign = -1.0 if sense == "maximize" else 1.0
+    else:  # a user expression to minimize, scaled by its magnitude at the guess
+        quantity, sign = objective(final), 1.0
+        z_all, _, _, x0_all = V.vector()
+        at_guess = float(ca.Function("j0", [z_all], [quantity])(x0_all))
+        qscale = max(abs(at_guess), 1e-9)
     J = sign * quantity / qscale
     if elastic:
         J = 1e-4 * J + sum(sl[5] * sl[1] for sl in slacks)
@@ -504,8 +517,9 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False):
     return built, plan, traj
 
 
-def solve(problem: Problem, method=None, steering=None, *, ipopt=None, warm_start=None,
-          continuation="auto", raise_on_failure=False, resimulate=True, log_file=None):
+def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt=None,
+          warm_start=None, continuation="auto", raise_on_failure=False, resimulate=True,
+          log_file=None):
     """Solve the optimal ascent of ``problem``.
 
     Parameters
@@ -514,6 +528,12 @@ def solve(problem: Problem, method=None, steering=None, *, ipopt=None, warm_star
         Transcription (default ``HermiteSimpson(100)``).
     steering : str
         Override ``problem.steering``: ``gravity_turn``, ``free`` or ``vertical``.
+    objective : callable
+        ``objective(q) -> expression to minimize``, q a dict of CasADi expressions
+        of the final states by name (``V``, ``gamma``, ``h``, ``range``, ``m``),
+        ``final_time`` and the loss integrals (``ideal``, ``gravity_loss``,
+        ``drag_loss``, ``steering_loss``, ``total_loss``), SI units. Replaces
+        ``problem.objective``; ``Solution.objective`` is then its value.
     ipopt : dict
         IPOPT options merged over the defaults (tol 1e-8).
     warm_start : Solution
@@ -533,7 +553,7 @@ def solve(problem: Problem, method=None, steering=None, *, ipopt=None, warm_star
     """
     method = method or HermiteSimpson(100)
     steering = steering or problem.steering
-    kw = {"ipopt": ipopt, "log_file": log_file}
+    kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective}
     if steering == "free" and warm_start is None and continuation == "always":
         warm_start = solve(problem, method, "gravity_turn", continuation="never", **kw)
         if not warm_start.success:
@@ -550,10 +570,11 @@ def solve(problem: Problem, method=None, steering=None, *, ipopt=None, warm_star
     return sol
 
 
-def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, log_file=None):
+def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, log_file=None,
+                objective=None):
     t0 = time.perf_counter()
     guess = _guess_from_solution(problem, warm_start, steering) if warm_start else None
-    built, plan, traj = build(problem, method, steering, guess)
+    built, plan, traj = build(problem, method, steering, guess, objective=objective)
     opts = dict(DEFAULT_IPOPT)
     if log_file:
         opts.update({"output_file": str(log_file), "file_print_level": 5})

@@ -119,19 +119,34 @@ class InitialState:
 
 @dataclass(frozen=True)
 class Target:
-    """Final conditions; ``None`` leaves a quantity free."""
+    """Final conditions: a number fixes a quantity, ``[lower, upper]`` bounds it,
+    ``None`` leaves it free."""
 
-    altitude: float | None = None  # m
-    speed: float | None = None  # m/s
-    flight_path_angle: float | None = None  # deg
+    altitude: float | tuple | None = None  # m
+    speed: float | tuple | None = None  # m/s
+    flight_path_angle: float | tuple | None = None  # deg
 
     def __post_init__(self):
-        if self.altitude is not None:
-            finite("target.altitude", self.altitude, "m")
-        if self.speed is not None:
-            non_negative("target.speed", self.speed, "m/s")
-        if self.flight_path_angle is not None:
-            in_range("target.flight_path_angle", self.flight_path_angle, -90.0, 90.0, "deg")
+        for name, check, unit in (("altitude", finite, "m"), ("speed", non_negative, "m/s"),
+                                  ("flight_path_angle", _angle, "deg")):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if isinstance(value, (list, tuple)):
+                if len(value) != 2:
+                    raise ProblemError(f"target.{name} = {value!r}: give a number or "
+                                       f"[lower, upper] in {unit}")
+                lo, hi = (check(f"target.{name}", v, unit) for v in value)
+                if lo > hi:
+                    raise ProblemError(f"target.{name} = {list(value)!r}: lower bound exceeds "
+                                       "upper bound")
+                object.__setattr__(self, name, (lo, hi))
+            else:
+                check(f"target.{name}", value, unit)
+
+
+def _angle(name, value, unit):
+    return in_range(name, value, -90.0, 90.0, unit)
 
 
 @dataclass(frozen=True)
