@@ -85,6 +85,14 @@ def launch_site_velocity(latitude, azimuth, earth=Earth()):
     return earth.rotation_rate * earth.radius * math.cos(lat) * math.cos(beta)
 
 
+def launch_azimuth(latitude, inclination):
+    """Azimuth (deg from North) of a direct ascent into an orbit of ``inclination`` (deg)
+    from ``latitude`` (deg), ascending pass: ``sin(Az) = cos(i) / cos(L)`` (non-rotating
+    Earth; Vallado eq. 6-19)."""
+    ratio = math.cos(math.radians(inclination)) / math.cos(math.radians(latitude))
+    return math.degrees(math.asin(max(-1.0, min(1.0, ratio))))
+
+
 def local_frame(latitude, longitude):
     """Unit vectors (up, east, north) at a site, Earth-centred inertial axes at t = 0."""
     lat, lon = math.radians(latitude), math.radians(longitude)

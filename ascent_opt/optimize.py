@@ -20,10 +20,13 @@ from dataclasses import dataclass, field, replace
 import casadi as ca
 import numpy as np
 
+from . import orbit
 from . import simulate as sim
+from .earth import launch_azimuth
 from .problem import Problem, parse_objective
 from .signals import names
 from .transcription import HermiteSimpson, Radau, Trapezoidal
+from .validation import ProblemError
 
 SYM = ca.SX
 DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes"}
@@ -51,13 +54,20 @@ class PhasePlan:
 
 
 def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
-    """The phase sequence of ``problem`` for a steering mode (default: the problem's)."""
-    if problem.model != "flat":
-        raise NotImplementedError("the optimizer handles the flat model; round Earth comes next")
+    """The phase sequence of ``problem`` for a steering mode (default: the problem's).
+
+    A stage that cannot throttle burns for its fixed burn time (unless it is the
+    last one, which may stop early on the target); one that can throttle ends
+    when its propellant is gone.
+    """
     steering = steering or problem.steering
     veh = problem.vehicle
     ini = problem.initial
-    vertical_start = ini.flight_path_angle >= 90.0 - 1e-9
+    if problem.model == "round" and steering != "free":
+        raise ProblemError(
+            f"steering = {steering!r}: on the round Earth the optimizer chooses the thrust "
+            "direction at every node; use steering = 'free'")
+    vertical_start = problem.model == "flat" and ini.flight_path_angle >= 90.0 - 1e-9
     phases = []
     if steering != "vertical" and vertical_start and (steering == "gravity_turn" or ini.speed == 0):
         phases.append(PhasePlan("vertical_rise", 0, vertical=True,
@@ -67,14 +77,17 @@ def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
     for k, stage in enumerate(veh.stages):
         last = k == len(veh.stages) - 1
         burnout_mass = veh.mass_at_ignition(k) - stage.propellant_mass
+        fixed = stage.min_throttle >= 1.0 and not last and not (phases and k == 0)
         name = {"vertical": "vertical", "gravity_turn": "gravity_turn", "free": "burn"}[steering]
         phases.append(PhasePlan(
             f"{name}_{stage.name}", k, vertical=steering == "vertical",
             steer=steering == "free", throttle=_throttle(stage),
-            end_mass=None if last else burnout_mass, min_mass=burnout_mass,
+            duration=stage.burn_time(problem.earth.g0) if fixed else None,
+            end_mass=None if last or fixed else burnout_mass, min_mass=burnout_mass,
             drop_after=0.0 if last else stage.dry_mass))
         if not last and stage.coast_after > 0:
             phases.append(PhasePlan(f"coast_{stage.name}", k + 1, vertical=steering == "vertical",
+                                    steer=problem.model == "round",
                                     throttle=(0.0, 0.0), coast=True, duration=stage.coast_after,
                                     min_mass=0.0))
     return tuple(phases)
@@ -156,6 +169,8 @@ class Solution:
         tq, q = self.series("dynamic_pressure")
         tn, n = self.series("load_factor")
         f = self.final
+        end = self.phases[-1].outputs
+        speed = f["V"] if "V" in f else float(end["speed"][-1])
         d = {
             "success": bool(self.success),
             "status": self.status,
@@ -168,9 +183,9 @@ class Solution:
             "solve_seconds": self.solve_seconds,
             "final_time": self.final_time,
             "final_mass": f["m"],
-            "final_altitude": f["h"],
-            "final_speed": f["V"],
-            "final_flight_path_angle": f["gamma"],
+            "final_altitude": float(end["altitude"][-1]),
+            "final_speed": speed,
+            "final_flight_path_angle": float(end["flight_path_angle"][-1]),
             "max_q": float(np.max(q)),
             "max_q_time": float(tq[np.argmax(q)]),
             "max_load_factor": float(np.max(n)),
@@ -273,6 +288,11 @@ def _guess_flight(problem, plan, steering):
     lo, hi = problem.pitchover_speed_bounds
     if any(p.ends_at_pitchover for p in plan):
         speed = min(max(speed, lo, problem.initial.speed + 1e-3), hi)
+    if problem.model == "round":
+        speed = g.pitchover_speed
+        if problem.target.inclination is not None:  # fly the guess toward the target plane
+            az = launch_azimuth(problem.site.latitude, problem.target.inclination)
+            problem = problem.replace(site=replace(problem.site, azimuth=az))
     return sim.simulate(problem, replace(g, program=program, pitchover_speed=speed))
 
 
@@ -305,6 +325,110 @@ def _window(traj, t0, t1, after_jump=True):
     return ts[idx], idx
 
 
+def _state_bounds(problem, model, ph):
+    """Simple bounds of the states in a phase (SI)."""
+    nx = model.nx
+    lbx, ubx = np.full(nx, -np.inf), np.full(nx, np.inf)
+    im = model.index("m")
+    lbx[im] = ph.min_mass
+    ubx[im] = problem.vehicle.mass_at_ignition(ph.stage)
+    if model.kind == "flat":
+        lbx[model.index("V")] = 0.0
+        ig = model.index("gamma")
+        lbx[ig], ubx[ig] = -math.pi / 2, math.pi / 2
+        lbx[model.index("h")] = min(0.0, problem.initial.altitude)
+    return lbx, ubx
+
+
+def _controls(V, problem, model, ph, t_nodes, t_guess, u_guess):
+    """Control matrix of a phase: decision variables where free, constants otherwise."""
+    n = len(t_nodes)
+    lo, hi = ph.throttle
+    eta0 = np.clip(np.interp(t_nodes, t_guess, u_guess["throttle"]), lo, hi)
+    eta = V.add((1, n), lo, hi, eta0, 1.0) if hi > lo else ca.DM.ones(1, n) * lo
+    if model.kind == "flat":
+        if ph.steer:
+            amax = math.radians(problem.limits.max_angle_of_attack)
+            alpha = V.add((1, n), -amax, amax, 0.0, 1.0)
+        else:
+            alpha = ca.DM.zeros(1, n)
+        return ca.vertcat(eta, alpha)
+    d0 = np.vstack([np.interp(t_nodes, t_guess, u_guess[c]) for c in ("ux", "uy", "uz")])
+    d0 /= np.maximum(np.linalg.norm(d0, axis=0), 1e-12)
+    direction = V.add((3, n), -1.0, 1.0, d0, 1.0)
+    return ca.vertcat(eta, direction)
+
+
+def _speed_altitude(problem, model, x):
+    """Speed (inertial on the round Earth) and altitude of a state, as expressions."""
+    if model.kind == "flat":
+        return x[model.index("V")], x[model.index("h")]
+    return ca.sqrt(ca.sumsqr(x[3:6])), ca.sqrt(ca.sumsqr(x[0:3])) - problem.earth.radius
+
+
+def _final_conditions(problem, model, x, scale):
+    """Target conditions as ``(name, expr, lower, upper, reference, unit)``, SI units."""
+    tg = problem.target
+    out = []
+
+    def add(field_name, expr, value, ref, unit, to_si=1.0):
+        if value is None:
+            return
+        lo, hi = (value, value) if np.isscalar(value) else value
+        out.append((f"final {field_name.replace('_', ' ')} misses target.{field_name}", expr,
+                    lo * to_si, hi * to_si, ref, unit))
+
+    speed, altitude = _speed_altitude(problem, model, x)
+    if model.kind == "flat":
+        add("altitude", altitude, tg.altitude, scale[model.index("h")], "m")
+        add("speed", speed, tg.speed, scale[model.index("V")], "m/s")
+        add("flight_path_angle", x[model.index("gamma")], tg.flight_path_angle, 1.0, "rad",
+            math.pi / 180)
+        return out
+    mu, R = problem.earth.mu, problem.earth.radius
+    vc = math.sqrt(mu / R)
+    r, v = x[0:3], x[3:6]
+    add("altitude", altitude, tg.altitude, 0.1 * R, "m")
+    add("speed", speed, tg.speed, vc, "m/s")
+    if tg.flight_path_angle is not None:  # inertial: sin(gamma) = r.v / (|r| |v|)
+        value = tg.flight_path_angle
+        lo, hi = (value, value) if np.isscalar(value) else value
+        out.append(("final flight path angle misses target.flight_path_angle",
+                    ca.dot(r, v) / (ca.norm_2(r) * speed), math.sin(math.radians(lo)),
+                    math.sin(math.radians(hi)), 1.0, "(sin)"))
+    h = orbit.angular_momentum(r, v)
+    e_vec = orbit.eccentricity_vector(r, v, mu)
+    if tg.raan is not None:  # the whole orbit: h vector and the in-plane e vector
+        h_t, e_t, P, Q = orbit.orbit_target_vectors(
+            tg.semi_major_axis, tg.eccentricity, math.radians(tg.inclination),
+            math.radians(tg.raan), math.radians(tg.argument_of_perigee), mu)
+        for k, axis in enumerate("xyz"):
+            out.append((f"final angular momentum h_{axis} misses the target orbit", h[k],
+                        h_t[k], h_t[k], R * vc, "m^2/s"))
+        out.append(("final eccentricity vector (along perigee) misses the target orbit",
+                    ca.dot(e_vec, ca.DM(P)), tg.eccentricity, tg.eccentricity, 1.0, ""))
+        out.append(("final eccentricity vector (normal to perigee) misses the target orbit",
+                    ca.dot(e_vec, ca.DM(Q)), 0.0, 0.0, 1.0, ""))
+        return out
+    if tg.inclination is not None:  # cos i = h_z / |h|
+        ci = math.cos(math.radians(tg.inclination))
+        out.append(("final inclination misses target.inclination", h[2] / ca.norm_2(h), ci, ci,
+                    1.0, "(cos)"))
+    if tg.semi_major_axis is not None or tg.perigee_altitude is not None:
+        if tg.semi_major_axis is not None:
+            a, e = tg.semi_major_axis, tg.eccentricity
+        else:
+            rp, ra = R + tg.perigee_altitude, R + tg.apogee_altitude
+            a, e = 0.5 * (rp + ra), (ra - rp) / (ra + rp)
+        energy = orbit.specific_energy(r, v, mu)
+        out.append(("final orbital energy misses the target orbit", energy, -mu / (2 * a),
+                    -mu / (2 * a), vc * vc, "J/kg"))
+        h2 = mu * a * (1 - e * e)
+        out.append(("final angular momentum misses the target orbit", ca.sumsqr(h), h2, h2,
+                    (R * vc) ** 2, "m^4/s^2"))
+    return out
+
+
 def build(problem: Problem, method, steering=None, guess=None, elastic=False, objective=None):
     """Assemble the NLP (no solve). Returns the internal build and its plan.
 
@@ -316,12 +440,13 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     steering = steering or problem.steering
     plan = plan_phases(problem, steering)
     model = sim.model_for(problem, 0)
+    flat = model.kind == "flat"
     nx = model.nx
-    iV, igam, ih, im = (model.index(n) for n in ("V", "gamma", "h", "m"))
+    state_names = names(model.states)
+    im = model.index("m")
     lim = problem.limits
-    amax = math.radians(lim.max_angle_of_attack)
     V, C = _Vars(), _Cons()
-    slacks = []  # (name, slack expr, scale, times, unit) of elastic constraints
+    slacks = []  # (name, slack expr, scale, times, unit, weight, block) of elastic constraints
 
     def limit(name, expr, lb, ub, scale=1.0, times=None, unit=""):
         """A path limit or target: hard, or elastic with one slack (its largest excess).
@@ -341,21 +466,23 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
 
     traj, guesses, t_po = guess if guess is not None else _guess(problem, plan, steering)
     phys = sim.state_scale(problem)
-    x_all = np.vstack([traj[n] for n in names(model.states)])
-    scale = np.maximum(np.max(np.abs(x_all), axis=1), 1e-2 * phys)
-    scale[igam] = 1.0
+    if flat:  # from the guess, floored by physics
+        x_all = np.vstack([traj[n] for n in state_names])
+        scale = np.maximum(np.max(np.abs(x_all), axis=1), 1e-2 * phys)
+        scale[model.index("gamma")] = 1.0
+    else:  # canonical: Earth radius, circular speed, lift-off mass
+        scale = phys
     t_total_guess = max(traj.time[-1], 1e-9)
 
-    # static parameters
-    has_rise = any(p.ends_at_pitchover for p in plan)
-    kick = any(p.kick_after for p in plan)
+    # static parameters (flat model): pitch-over speed and kick
     v_po = delta = None
-    if has_rise:
+    if any(p.ends_at_pitchover for p in plan):
+        iV = model.index("V")
         lo, hi = problem.pitchover_speed_bounds
         lo = max(lo, problem.initial.speed + 1e-3)
         v0 = traj.sample("V", t_po) if t_po is not None else lo
         v_po = V.add((1,), lo, max(hi, lo), min(max(v0, lo), hi), scale[iV])
-    if kick:
+    if any(p.kick_after for p in plan):
         lo, hi = (math.radians(a) for a in problem.pitchover_angle_bounds)
         d0 = math.radians(problem.guidance.pitchover_angle)
         delta = V.add((1,), lo, hi, min(max(d0, lo), hi), 1.0)
@@ -378,43 +505,27 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         else:
             T = V.add((1,), 1e-4 * t_ref, problem.max_time, t_ref, t_ref)
         tau_x, tau_u = method.state_tau, method.control_tau
-        # state guess
-        xg = np.vstack([np.interp(tr_t[0] + tau_x * (tr_t[-1] - tr_t[0]), tr_t,
-                                  traj[n][idx]) for n in names(mdl.states)])
-        lbx = np.full(nx, -np.inf)
-        ubx = np.full(nx, np.inf)
-        lbx[iV] = 0.0
-        lbx[igam], ubx[igam] = -math.pi / 2, math.pi / 2
-        lbx[ih] = min(0.0, problem.initial.altitude)
-        lbx[im] = ph.min_mass
-        ubx[im] = problem.vehicle.mass_at_ignition(ph.stage)
+        t_guess = tr_t[0] + tau_x * (tr_t[-1] - tr_t[0])
+        xg = np.vstack([np.interp(t_guess, tr_t, traj[n][idx]) for n in state_names])
+        lbx, ubx = _state_bounds(problem, model, ph)
         X = V.add((nx, len(tau_x)), lbx, ubx, np.clip(xg, lbx[:, None], ubx[:, None]), scale)
-        # controls
-        nu_pts = len(tau_u)
-        parts = []
-        lo, hi = ph.throttle
-        if hi > lo:
-            eta = V.add((1, nu_pts), lo, hi, np.clip(problem.guidance.throttle, lo, hi), 1.0)
-        else:
-            eta = ca.DM.ones(1, nu_pts) * lo
-        parts.append(eta)
-        if ph.steer:
-            alpha = V.add((1, nu_pts), -amax, amax, 0.0, 1.0)
-        else:
-            alpha = ca.DM.zeros(1, nu_pts)
-        parts.append(alpha)
-        U = ca.vertcat(*parts)
+        U = _controls(V, problem, model, ph, tr_t[0] + tau_u * (tr_t[-1] - tr_t[0]), tr_t,
+                      {n: traj[n][idx] for n in names(model.controls)})
+        if not flat and ph.steer:  # a unit thrust direction at every control node
+            C.add(f"thrust direction norm ({ph.name})", ca.sum1(U[1:4, :] ** 2) - 1, 0.0, 0.0)
         t0_phase = t_start
 
-        def evaluate(xs, us, _t0=t0_phase, _T=T, _p=p, _mdl=mdl):
+        def evaluate(xs, us, _p=p, _mdl=mdl):
             n = xs.shape[1]
+            if not flat:  # HS midpoints average two unit vectors: renormalize
+                us = ca.vertcat(us[0, :], us[1:4, :] / ca.repmat(
+                    ca.sqrt(ca.sum1(us[1:4, :] ** 2)), 3, 1))
             res = _mdl.f.map(n)(ca.DM.zeros(1, n), xs, us, ca.repmat(ca.DM(_p), 1, n))
             return dict(zip(_mdl.f.name_out(), res, strict=True))
 
         disc = method.discretize(X, U, T, evaluate)
         C.add(f"dynamics ({ph.name})", disc.defects / ca.DM(scale), 0.0, 0.0)
         defect_blocks.append((i, C.blocks[-1][1], scale))
-        # path limits at the collocation points
         t_pts = t0_phase + disc.points_tau * T
         for out_name, limit_value, label, unit, unit_scale in (
             ("dynamic_pressure", lim.max_dynamic_pressure, "q exceeds max_dynamic_pressure",
@@ -429,6 +540,9 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         if math.isfinite(lim.max_q_alpha) and ph.steer:
             limit("q alpha exceeds max_q_alpha", disc.rates["q_alpha"] / lim.max_q_alpha,
                   -1.0, 1.0, scale=lim.max_q_alpha, times=t_pts, unit="Pa rad")
+        if not flat:
+            C.add("altitude below the surface", disc.rates["altitude"] / phys[0], 0.0, np.inf,
+                  scale=phys[0], times=t_pts, unit="m")
         for k in quad_terms:
             quad_terms[k] = quad_terms[k] + T * ca.mtimes(disc.rates[k], ca.DM(disc.weights))
         # linkage
@@ -441,9 +555,11 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
             jump[im] = -prev_ph.drop_after
             link = x_first - prev_x - jump
             if prev_ph.kick_after:
-                link[igam] = x_first[igam] - (prev_x[igam] - delta)
+                ig = model.index("gamma")
+                link[ig] = x_first[ig] - (prev_x[ig] - delta)
             C.add(f"continuity into {ph.name}", link / scale, 0.0, 0.0)
         if ph.ends_at_pitchover:
+            iV = model.index("V")
             C.add("pitch-over speed", (x_last[iV] - v_po) / scale[iV], 0.0, 0.0)
         if ph.end_mass is not None:
             C.add(f"burn-out mass ({ph.name})", (x_last[im] - ph.end_mass) / scale[im], 0.0, 0.0)
@@ -455,33 +571,26 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     limit("total time exceeds max_time", dur_total / problem.max_time, 0.0, 1.0,
           scale=problem.max_time, unit="s")
     x_end = prev_end
-    for field_name, i_state, unit, to_si in (("altitude", ih, "m", 1.0),
-                                             ("speed", iV, "m/s", 1.0),
-                                             ("flight_path_angle", igam, "deg", math.pi / 180)):
-        target = getattr(problem.target, field_name)
-        if target is None:
-            continue
-        lo, hi = (target, target) if np.isscalar(target) else target
-        ref = scale[i_state]
-        limit(f"final {field_name.replace('_', ' ')} misses target.{field_name}",
-              x_end[i_state] / ref, lo * to_si / ref, hi * to_si / ref, scale=ref / to_si,
-              unit=unit)
+    for name, expr, lo, hi, ref, unit in _final_conditions(problem, model, x_end, scale):
+        limit(name, expr / ref, lo / ref, hi / ref, scale=ref, unit=unit)
+    end_speed, end_altitude = _speed_altitude(problem, model, x_end)
 
     losses = quad_terms["gravity_loss_rate"] + quad_terms["drag_loss_rate"] + \
         quad_terms["steering_loss_rate"]
-    final = {n: x_end[model.index(n)] for n in names(model.states)}
+    final = {n: x_end[model.index(n)] for n in state_names}
     final.update(final_time=dur_total, total_loss=losses, ideal=quad_terms["ideal_rate"],
                  gravity_loss=quad_terms["gravity_loss_rate"],
                  drag_loss=quad_terms["drag_loss_rate"],
                  steering_loss=quad_terms["steering_loss_rate"])
     if objective is None:
         sense, qty = parse_objective(problem.objective)
+        v_ref = phys[0] if flat else phys[3]
         quantity, qscale = {
             "final_mass": (x_end[im], problem.vehicle.liftoff_mass),
-            "final_speed": (x_end[iV], scale[iV]),
-            "final_altitude": (x_end[ih], scale[ih]),
+            "final_speed": (end_speed, v_ref),
+            "final_altitude": (end_altitude, phys[2] if flat else 0.1 * phys[0]),
             "final_time": (dur_total, t_total_guess),
-            "total_loss": (losses, scale[iV]),
+            "total_loss": (losses, v_ref),
         }[qty]
         sign = -1.0 if sense == "maximize" else 1.0
     else:  # a user expression to minimize, scaled by its magnitude at the guess
@@ -633,9 +742,16 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
             {n: val[f"PX{i}"][j] for j, n in enumerate(state_names)}, outputs, costates, ham))
     q = {k: float(val[k].ravel()[0]) for k in ("ideal_rate", "gravity_loss_rate",
                                                 "drag_loss_rate", "steering_loss_rate")}
-    first, last = phases[0].states, phases[-1].states
+    x0 = sim.initial_state(problem)
+    x_end = np.array([phases[-1].states[n][-1] for n in state_names])
+    if model.kind == "flat":
+        v0_rel, rotation, v_end = float(x0[0]), 0.0, float(x_end[0])
+    else:
+        v0_rel = float(np.linalg.norm(np.asarray(model.air_velocity(x0))))
+        rotation = float(np.linalg.norm(x0[3:6])) - v0_rel
+        v_end = float(np.linalg.norm(x_end[3:6]))
     losses = LossBudget(q["ideal_rate"], q["gravity_loss_rate"], q["drag_loss_rate"],
-                        q["steering_loss_rate"], 0.0, float(last["V"][-1] - first["V"][0]))
+                        q["steering_loss_rate"], rotation, v_end - v0_rel)
     has_rise = any(p.ends_at_pitchover for p in plan)
     kick = any(p.kick_after for p in plan)
     diagnosis = () if success else _diagnose(built, np.asarray(res["g"]).ravel(), z)
@@ -717,10 +833,7 @@ def _guess_from_solution(problem, sol, steering):
 def _with_resimulation(sol):
     """Re-fly the optimal controls with CVODES; record terminal miss and path violations."""
     traj = sim.fly_controls(sol)
-    final = sol.final
-    err = {}
-    for n in ("V", "gamma", "h", "range", "m"):
-        err[n] = float(traj[n][-1] - final[n])
+    err = {n: float(traj[n][-1] - v) for n, v in sol.final.items()}
     lim = sol.problem.limits
     worst = -np.inf
     for out_name, limit in (("dynamic_pressure", lim.max_dynamic_pressure),

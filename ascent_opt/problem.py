@@ -119,14 +119,33 @@ class InitialState:
 
 @dataclass(frozen=True)
 class Target:
-    """Final conditions: a number fixes a quantity, ``[lower, upper]`` bounds it,
-    ``None`` leaves it free."""
+    """Final conditions; ``None`` leaves a quantity free.
+
+    ``altitude``, ``speed`` (inertial on the round Earth) and ``flight_path_angle``
+    take a number (fixed) or ``[lower, upper]``. Orbit targets (round model): the
+    ``inclination``; ``perigee_altitude`` with ``apogee_altitude``; or
+    ``semi_major_axis`` with ``eccentricity``, and optionally ``raan`` and
+    ``argument_of_perigee`` (then the orbit is fixed, true anomaly free).
+    """
 
     altitude: float | tuple | None = None  # m
     speed: float | tuple | None = None  # m/s
     flight_path_angle: float | tuple | None = None  # deg
+    inclination: float | None = None  # deg
+    perigee_altitude: float | None = None  # m
+    apogee_altitude: float | None = None  # m
+    semi_major_axis: float | None = None  # m
+    eccentricity: float | None = None
+    raan: float | None = None  # deg
+    argument_of_perigee: float | None = None  # deg
+
+    @property
+    def orbit(self):
+        """True if any orbit (not just state) condition is set."""
+        return any(getattr(self, n) is not None for n in ORBIT_FIELDS)
 
     def __post_init__(self):
+        self._check_orbit()
         for name, check, unit in (("altitude", finite, "m"), ("speed", non_negative, "m/s"),
                                   ("flight_path_angle", _angle, "deg")):
             value = getattr(self, name)
@@ -143,6 +162,45 @@ class Target:
                 object.__setattr__(self, name, (lo, hi))
             else:
                 check(f"target.{name}", value, unit)
+
+
+    def _check_orbit(self):
+        if self.inclination is not None:
+            in_range("target.inclination", self.inclination, 0.0, 180.0, "deg")
+        for name in ("raan", "argument_of_perigee"):
+            if getattr(self, name) is not None:
+                in_range(f"target.{name}", getattr(self, name), -360.0, 360.0, "deg")
+        if (self.perigee_altitude is None) != (self.apogee_altitude is None):
+            raise ProblemError("target: give perigee_altitude and apogee_altitude together")
+        if self.perigee_altitude is not None:
+            rp = finite("target.perigee_altitude", self.perigee_altitude, "m")
+            ra = finite("target.apogee_altitude", self.apogee_altitude, "m")
+            if rp < 0:
+                raise ProblemError(f"target.perigee_altitude = {rp:g} m: the perigee is below "
+                                   "the surface; raise it above 0 m")
+            if ra < rp:
+                raise ProblemError(f"target.apogee_altitude = {ra:g} m is below "
+                                   f"perigee_altitude = {rp:g} m; swap them")
+        if (self.semi_major_axis is None) != (self.eccentricity is None):
+            raise ProblemError("target: give semi_major_axis and eccentricity together")
+        if self.semi_major_axis is not None:
+            positive("target.semi_major_axis", self.semi_major_axis, "m")
+            e = finite("target.eccentricity", self.eccentricity)
+            if not 0 <= e < 1:
+                raise ProblemError(f"target.eccentricity = {e:g}: must lie in [0, 1) "
+                                   "(a closed orbit)")
+            if self.perigee_altitude is not None:
+                raise ProblemError("target: give perigee/apogee altitudes or semi_major_axis/"
+                                   "eccentricity, not both")
+        angles = (self.raan is not None, self.argument_of_perigee is not None)
+        if any(angles) and (self.semi_major_axis is None or self.inclination is None
+                            or not all(angles)):
+            raise ProblemError("target: raan and argument_of_perigee need each other, "
+                               "semi_major_axis, eccentricity and inclination")
+
+
+ORBIT_FIELDS = ("inclination", "perigee_altitude", "apogee_altitude", "semi_major_axis",
+                "eccentricity", "raan", "argument_of_perigee")
 
 
 def _angle(name, value, unit):
@@ -201,6 +259,7 @@ class Problem:
         _bounds("pitchover_angle_bounds", self.pitchover_angle_bounds, 0.0, 90.0, "deg")
         object.__setattr__(self, "pitchover_speed_bounds", tuple(self.pitchover_speed_bounds))
         object.__setattr__(self, "pitchover_angle_bounds", tuple(self.pitchover_angle_bounds))
+        self._check_target()
         tw = self.vehicle.thrust_to_weight(self.earth.g0)
         if tw <= 1.0:
             raise ProblemError(
@@ -208,6 +267,25 @@ class Problem:
                 f"'{self.vehicle.stages[0].name}' sea-level thrust over lift-off weight): must "
                 "exceed 1 to leave the pad; raise the thrust or lower the masses"
             )
+
+    def _check_target(self):
+        tg = self.target
+        if tg.orbit and self.model != "round":
+            raise ProblemError("target: orbit conditions need model = 'round'")
+        if tg.semi_major_axis is not None:
+            rp = tg.semi_major_axis * (1 - tg.eccentricity)
+            if rp < self.earth.radius:
+                raise ProblemError(
+                    f"target: semi_major_axis = {tg.semi_major_axis:g} m with eccentricity = "
+                    f"{tg.eccentricity:g} puts the perigee {rp - self.earth.radius:.4g} m below "
+                    "the surface; raise the semi-major axis or lower the eccentricity")
+        if tg.inclination is not None and self.model == "round":
+            lat = abs(self.site.latitude)
+            if min(tg.inclination, 180.0 - tg.inclination) < lat - 1e-9:
+                raise ProblemError(
+                    f"target.inclination = {tg.inclination:g} deg is below the site latitude "
+                    f"{lat:g} deg: not reachable by a direct ascent (no dogleg); raise the "
+                    "inclination or launch nearer the equator")
 
     def replace(self, **changes):
         """A copy with fields changed (validated again)."""

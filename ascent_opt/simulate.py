@@ -119,6 +119,8 @@ def _law(model, kind, t, x, w, table):
     if kind in ("controls", "attitude"):
         interp = ca.interpolant("u_nodes", "linear", [list(table)], model.nu)
         u = interp((t - w[0]) / w[1], w[2:])
+        if model.kind == "round":  # interpolated directions are shorter than 1
+            return ca.vertcat(u[0], u[1:4] / safe_norm(u[1:4], 1e-12))
         return u if kind == "controls" else ca.vertcat(u[0], u[1] - x[1])
     pitch_table = table
     if model.kind == "flat":
