@@ -121,7 +121,7 @@ class Solution:
     """A solved (or failed) optimal ascent. Failure is data: read ``status``, ``diagnosis``."""
 
     problem: Problem
-    method: object
+    method: tuple  # the transcription of each phase
     steering: str
     success: bool
     status: str
@@ -138,6 +138,8 @@ class Solution:
     resimulation: object = None  # Trajectory re-flown with the optimal controls
     resim_final_error: dict = field(default_factory=dict)
     resim_max_path_violation: float = math.nan
+    mesh_errors: tuple = ()  # largest relative defect of an explicit integration, per phase
+    mesh_history: tuple = ()  # (nodes, largest error) per mesh-refinement pass
     raw: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -177,7 +179,9 @@ class Solution:
             "iterations": int(self.iterations),
             "objective": float(self.objective),
             "objective_name": self.problem.objective,
-            "method": repr(self.method),
+            "method": repr(self.method[0]) if len(set(self.method)) == 1
+            else [repr(m) for m in self.method],
+            "mesh_errors": list(self.mesh_errors),
             "steering": self.steering,
             "build_seconds": self.build_seconds,
             "solve_seconds": self.solve_seconds,
@@ -218,14 +222,13 @@ class _Vars:
         self.z, self.lb, self.ub, self.x0, self.s = [], [], [], [], []
 
     def add(self, shape, lb, ub, x0, scale):
+        """New variables of ``shape``; bounds, guess and scale broadcast to it (a 1-D array
+        of one value per row of a matrix is a column)."""
         n = int(np.prod(shape))
         z = SYM.sym(f"z{len(self.z)}", *shape)
-        scale = np.broadcast_to(np.asarray(scale, float).reshape(-1, 1) if len(shape) == 2
-                                else np.asarray(scale, float), shape)
+        scale = _fit(scale, shape)
         for arr, val in ((self.lb, lb), (self.ub, ub), (self.x0, x0)):
-            arr.append((np.broadcast_to(np.asarray(val, float).reshape(-1, 1) if len(shape) == 2
-                                        and np.ndim(val) == 1 else np.asarray(val, float), shape)
-                        / scale).ravel(order="F"))
+            arr.append((_fit(val, shape) / scale).ravel(order="F"))
         self.z.append(ca.vec(z))
         self.s.append(scale.ravel(order="F"))
         return ca.DM(scale) * z if n > 1 else float(scale.ravel()[0]) * z
@@ -233,6 +236,14 @@ class _Vars:
     def vector(self):
         return (ca.vertcat(*self.z), np.concatenate(self.lb), np.concatenate(self.ub),
                 np.concatenate(self.x0))
+
+
+def _fit(value, shape):
+    """``value`` broadcast to ``shape``; a 1-D array matching the rows becomes a column."""
+    v = np.asarray(value, dtype=float)
+    if len(shape) == 2 and v.ndim == 1 and v.size == shape[0] and v.size != shape[1]:
+        v = v.reshape(-1, 1)
+    return np.broadcast_to(v, shape)
 
 
 class _Cons:
@@ -429,6 +440,15 @@ def _final_conditions(problem, model, x, scale):
     return out
 
 
+def per_phase(method, n):
+    """One transcription per phase from one (shared) or a sequence of ``n``."""
+    if isinstance(method, (list, tuple)):
+        if len(method) != n:
+            raise ValueError(f"{len(method)} transcriptions given for {n} phases")
+        return tuple(method)
+    return (method,) * n
+
+
 def build(problem: Problem, method, steering=None, guess=None, elastic=False, objective=None):
     """Assemble the NLP (no solve). Returns the internal build and its plan.
 
@@ -439,6 +459,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     """
     steering = steering or problem.steering
     plan = plan_phases(problem, steering)
+    methods = per_phase(method, len(plan))
     model = sim.model_for(problem, 0)
     flat = model.kind == "flat"
     nx = model.nx
@@ -504,6 +525,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
             T = ph.duration
         else:
             T = V.add((1,), 1e-4 * t_ref, problem.max_time, t_ref, t_ref)
+        method = methods[i]
         tau_x, tau_u = method.state_tau, method.control_tau
         t_guess = tr_t[0] + tau_x * (tr_t[-1] - tr_t[0])
         xg = np.vstack([np.interp(t_guess, tr_t, traj[n][idx]) for n in state_names])
@@ -627,8 +649,8 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
 
 
 def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt=None,
-          warm_start=None, continuation="auto", raise_on_failure=False, resimulate=True,
-          log_file=None):
+          warm_start=None, continuation="auto", mesh_tolerance=None, max_refinements=6,
+          raise_on_failure=False, resimulate=True, log_file=None):
     """Solve the optimal ascent of ``problem``.
 
     Parameters
@@ -652,6 +674,12 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
         turn (pitch-over and throttle), then continue from it into free steering;
         ``"auto"`` (default): solve directly and continue only if that fails;
         ``"never"``.
+    mesh_tolerance : float
+        Refine the mesh until every interval's error estimate (the relative miss of
+        an explicit integration across it, :func:`ascent_opt.simulate.interval_errors`)
+        is below this, splitting the intervals above it, at most ``max_refinements``
+        times; each pass starts from the last solution. ``mesh_errors`` and
+        ``mesh_history`` report the estimates.
     log_file : str
         Write IPOPT's log to this file (nothing is printed on stdout).
 
@@ -672,17 +700,66 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
     if not sol.success and steering == "free" and warm_start is None and continuation == "auto":
         sol = solve(problem, method, steering, continuation="always", resimulate=resimulate,
                     **kw)
-    if resimulate and sol.resimulation is None:
+    if mesh_tolerance is not None and sol.success:
+        sol = _refine(sol, mesh_tolerance, max_refinements, kw)
+    if resimulate and sol.resimulation is None and sol.success:
         sol = _with_resimulation(sol)
     if not sol.success and raise_on_failure:
         raise SolveError(sol)
     return sol
 
 
+def _refine(sol, tol, max_refinements, kw):
+    """Split the intervals whose error estimate exceeds ``tol`` and solve again."""
+    history = []
+    for _ in range(max_refinements + 1):
+        errors = sim.interval_errors(sol)
+        worst = max(float(e.max()) for e in errors)
+        history.append((sum(len(m.state_tau) for m in sol.method), worst))
+        sol = replace(sol, mesh_errors=tuple(float(e.max()) for e in errors),
+                      mesh_history=tuple(history))
+        if worst <= tol or len(history) > max_refinements:
+            return sol
+        if len(history) > 1 and worst >= history[-2][1]:
+            return sol  # stalled: the estimate is at the floor of the explicit integration
+        methods = tuple(m.refined(np.flatnonzero(e > tol)) if e.max() > tol else m
+                        for m, e in zip(sol.method, errors, strict=True))
+        guess = _guess(sol.problem, sol.plan, sol.steering, _solution_trajectory(sol))
+        nxt = _solve_once(sol.problem, methods, sol.steering, None, False, guess=guess,
+                          **{k: v for k, v in kw.items()})
+        if not nxt.success:
+            return replace(nxt, mesh_history=tuple(history))
+        sol = nxt
+    return sol
+
+
+def _solution_trajectory(sol):
+    """The collocated solution as a Trajectory (states and controls at the state nodes),
+    to start the next mesh from."""
+    from .trajectory import Event, Trajectory
+
+    times, phase, series, events = [], [], {}, []
+    for i, (ph, res) in enumerate(zip(sol.plan, sol.phases, strict=True)):
+        times.append(res.time)
+        phase.append(np.full(len(res.time), i))
+        for n, v in res.states.items():
+            series.setdefault(n, []).append(v)
+        for n, v in res.controls.items():
+            series.setdefault(n, []).append(np.interp(res.time, res.control_time, v))
+        if ph.ends_at_pitchover:
+            events.append(Event("pitchover", float(res.time[-1])))
+        if not ph.coast and not ph.ends_at_pitchover:
+            events.append(Event("burnout", float(res.time[-1])))
+    series = {n: np.concatenate(v) for n, v in series.items()}
+    return Trajectory(sol.problem.model, np.concatenate(times), series, np.concatenate(phase),
+                      tuple(p.name for p in sol.plan), tuple(events), sol.losses)
+
+
 def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, log_file=None,
-                objective=None):
+                objective=None, guess=None):
     t0 = time.perf_counter()
-    guess = _guess_from_solution(problem, warm_start, steering) if warm_start else None
+    if warm_start is not None:
+        guess = _guess_from_solution(problem, warm_start, steering)
     built, plan, traj = build(problem, method, steering, guess, objective=objective)
     opts = dict(DEFAULT_IPOPT)
     if log_file:
@@ -719,7 +796,9 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
     control_names = names(model.controls)
     lam = np.asarray(res["lam_g"]).ravel()
     phases = []
+    methods = per_phase(method, len(plan))
     for i, ph in enumerate(plan):
+        method = methods[i]
         T = float(val[f"T{i}"].ravel()[0])
         t0 = float(val[f"t0{i}"].ravel()[0])
         X, U = val[f"X{i}"], val[f"U{i}"]
@@ -756,7 +835,7 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
     kick = any(p.kick_after for p in plan)
     diagnosis = () if success else _diagnose(built, np.asarray(res["g"]).ravel(), z)
     return Solution(
-        problem, method, steering, success, status, iters, float(val["objective"].ravel()[0]),
+        problem, methods, steering, success, status, iters, float(val["objective"].ravel()[0]),
         build_s, solve_s, tuple(phases), plan,
         float(val["v_po"].ravel()[0]) if has_rise else None,
         math.degrees(float(val["delta"].ravel()[0])) if kick else None,

@@ -408,20 +408,10 @@ def fly_controls(solution) -> Trajectory:
     """
     problem = solution.problem
     fl = _Flight(problem, 0.0, initial_state(problem))
-    method = solution.method
-    tau = np.linspace(0.0, 1.0, CONTROL_SAMPLES * (len(method.control_tau) - 1) + 1)
-    model = model_for(problem)
-    for ph, res in zip(solution.plan, solution.phases, strict=True):
+    for ph, res, method in zip(solution.plan, solution.phases, solution.method, strict=True):
         T = float(res.time[-1] - res.time[0])
-        U = np.vstack([res.controls[n] for n in names(model.controls)])
-        kind = "controls"
-        if ph.steer and model.kind == "flat":
-            kind = "attitude"
-            U = U.copy()
-            U[1] += np.interp(res.control_time, res.point_time, res.point_states["gamma"])
-        u_fine = method.interpolate_controls(tau, U)
-        w = np.concatenate([[fl.t, T], u_fine.ravel(order="F")])
-        fl.segment(ph.name, ph.stage, kind, w, T, ph.vertical, table=tuple(tau))
+        kind, tau, w = _control_law(problem, ph, res, method, fl.t)
+        fl.segment(ph.name, ph.stage, kind, w, T, ph.vertical, table=tau)
         if ph.ends_at_pitchover:
             fl.events.append(Event("pitchover", fl.t))
         if ph.kick_after:
@@ -432,6 +422,52 @@ def fly_controls(solution) -> Trajectory:
             fl.x[-1] -= ph.drop_after
             fl.events.append(Event("staging", fl.t))
     return _trajectory(fl, None)
+
+
+def _control_law(problem, ph, res, method, t0):
+    """``(kind, tau grid, w)`` of the law that flies a solved phase's controls."""
+    model = model_for(problem, ph.stage)
+    U = np.vstack([res.controls[n] for n in names(model.controls)])
+    kind = "controls"
+    if ph.steer and model.kind == "flat":
+        kind = "attitude"
+        U = U.copy()
+        U[1] += np.interp(res.control_time, res.point_time, res.point_states["gamma"])
+    tau = np.unique(np.concatenate([
+        np.linspace(0.0, 1.0, CONTROL_SAMPLES * (len(method.control_tau) - 1) + 1),
+        method.breaks]))
+    u_fine = method.interpolate_controls(tau, U)
+    T = float(res.time[-1] - res.time[0])
+    return kind, tuple(tau), np.concatenate([[t0, T], u_fine.ravel(order="F")])
+
+
+def interval_errors(solution):
+    """Per phase, the largest relative state error of each mesh interval: the collocated
+    state at the interval's end against CVODES started from the collocated state at its
+    start and flown with the solution's controls. Errors are relative to
+    ``1 + max |state|`` over the phase, component by component."""
+    problem = solution.problem
+    scale = state_scale(problem)
+    out = []
+    for ph, res, method in zip(solution.plan, solution.phases, solution.method, strict=True):
+        model = model_for(problem, ph.stage)
+        state_names = names(model.states)
+        X = np.vstack([res.states[n] for n in state_names])
+        t0, T = float(res.time[0]), float(res.time[-1] - res.time[0])
+        kind, tau, w = _control_law(problem, ph, res, method, t0)
+        integ = _integrators(model, kind, tau)
+        p = stage_parameters(problem, ph.stage, ph.vertical)
+        ref = 1.0 + np.max(np.abs(X), axis=1)
+        ends = np.searchsorted(method.state_tau, method.breaks)
+        errs = []
+        for j in range(method.count):
+            xa, xb = X[:, ends[j]], X[:, ends[j + 1]]
+            sol = integ.step(x0=xa / scale, p=np.concatenate(
+                [[t0 + method.breaks[j] * T, method.widths[j] * T], scale, p, w]))
+            x_int = np.asarray(sol["xf"]).ravel() * scale
+            errs.append(float(np.max(np.abs(x_int - xb) / ref)))
+        out.append(np.array(errs))
+    return tuple(out)
 
 
 def _rise_time_estimate(problem, x, g):

@@ -1,18 +1,22 @@
 """Direct-collocation transcriptions of one phase: how, not what.
 
 A transcription lays out state and control nodes on a phase of normalized time
-tau in [0, 1] and turns ``x' = f(x, u)`` into defect constraints. Both kinds
-here collocate the same model Function and share one interface, so a solve
-call takes either as an argument:
+tau in [0, 1] and turns ``x' = f(x, u)`` into defect constraints. All kinds here
+collocate the same model Function and share one interface, so a solve call
+takes any of them as an argument:
 
-* :class:`Trapezoidal`: the trapezoidal rule on N equal intervals, states and
-  controls at the N+1 mesh points (as in the COPS models); second order.
-* :class:`HermiteSimpson`: separated Hermite-Simpson on N equal intervals
-  (Betts 2010, sec. 4.6.6); states and controls at mesh points and midpoints;
+* :class:`Trapezoidal`: the trapezoidal rule, states and controls at the mesh
+  points (as in the COPS models); second order.
+* :class:`HermiteSimpson`: separated Hermite-Simpson (Betts 2010, sec. 4.6.6);
+  states at mesh points and midpoints, controls linear between mesh points;
   fourth order.
 * :class:`Radau`: multi-segment Legendre-Gauss-Radau pseudospectral (flipped
-  Radau IIA points, Garg et al. 2010): S equal segments of degree d; order 2d-1
-  at segment ends.
+  Radau IIA points, Garg et al. 2010), segments of degree d; order 2d-1 at
+  segment ends.
+
+Meshes are uniform by default; ``breaks`` (increasing, from 0 to 1) gives any
+mesh, and :meth:`refined` splits chosen intervals, which is how mesh refinement
+(:func:`ascent_opt.optimize.solve` with ``mesh_tolerance``) grows them.
 """
 
 from dataclasses import dataclass
@@ -40,42 +44,88 @@ class Discretization:
     rates: object  # f evaluated at the points (model.f outputs, dict)
 
 
-class Trapezoidal:
-    """Trapezoidal collocation on ``intervals`` equal intervals (second order)."""
+class _Mesh:
+    """Intervals of normalized time shared by the transcriptions (internal)."""
+
+    label = "intervals"
+
+    def __init__(self, count, breaks):
+        if breaks is None:
+            if int(count) < 1:
+                raise ValueError(f"{type(self).__name__}({self.label}={count}): need at least 1")
+            breaks = np.linspace(0.0, 1.0, int(count) + 1)
+        breaks = np.asarray(breaks, dtype=float)
+        if (breaks.ndim != 1 or len(breaks) < 2 or breaks[0] != 0.0 or breaks[-1] != 1.0
+                or np.any(np.diff(breaks) <= 0)):
+            raise ValueError(f"{type(self).__name__}: breaks must increase from 0 to 1")
+        self.breaks = breaks
+        self.widths = np.diff(breaks)
+
+    @property
+    def count(self):
+        """Number of intervals (segments)."""
+        return len(self.widths)
+
+    @property
+    def uniform(self):
+        return bool(np.allclose(self.widths, self.widths[0], rtol=1e-12, atol=0))
+
+    def interval_of(self, tau):
+        """Index of the interval holding each tau."""
+        return np.clip(np.searchsorted(self.breaks, tau, side="right") - 1, 0, self.count - 1)
+
+    def refined(self, split):
+        """A copy with each interval in ``split`` (indices) cut in two."""
+        mids = 0.5 * (self.breaks[:-1] + self.breaks[1:])[np.asarray(sorted(set(split)), int)]
+        return self._with_breaks(np.sort(np.concatenate([self.breaks, mids])))
+
+    def __repr__(self):
+        extra = "" if self.uniform else ", non-uniform"
+        return f"{type(self).__name__}({self.label}={self.count}{self._repr_extra()}{extra})"
+
+    def _repr_extra(self):
+        return ""
+
+    def __eq__(self, other):
+        return (type(self) is type(other) and self._repr_extra() == other._repr_extra()
+                and np.array_equal(self.breaks, other.breaks))
+
+    def __hash__(self):
+        return hash((type(self).__name__, self._repr_extra(), self.breaks.tobytes()))
+
+
+class Trapezoidal(_Mesh):
+    """Trapezoidal collocation on ``intervals`` intervals (second order)."""
 
     name = "trapezoidal"
 
-    def __init__(self, intervals=100):
-        if int(intervals) < 1:
-            raise ValueError(f"Trapezoidal(intervals={intervals}): need at least 1 interval")
-        self.intervals = int(intervals)
+    def __init__(self, intervals=100, breaks=None):
+        super().__init__(intervals, breaks)
 
-    def __repr__(self):
-        return f"Trapezoidal(intervals={self.intervals})"
+    def _with_breaks(self, breaks):
+        return Trapezoidal(breaks=breaks)
 
-    @cached_property
+    @property
+    def intervals(self):
+        return self.count
+
+    @property
     def state_tau(self):
         """Normalized times of the mesh points."""
-        return np.linspace(0.0, 1.0, self.intervals + 1)
+        return self.breaks
 
-    @property
-    def control_tau(self):
-        """Controls share the mesh points."""
-        return self.state_tau
-
-    @property
-    def points_tau(self):
-        """Where dynamics and path limits are evaluated: the mesh points."""
-        return self.state_tau
+    control_tau = state_tau
+    points_tau = state_tau
 
     def discretize(self, X, U, duration, evaluate):
-        """Defects ``x_k+1 - x_k - h/2 (f_k + f_k+1)``."""
-        n = self.intervals
+        """Defects ``x_k+1 - x_k - h_k/2 (f_k + f_k+1)``."""
         res = evaluate(X, U)
         f = res["xdot"]
-        defects = X[:, 1:] - X[:, :-1] - duration / (2 * n) * (f[:, :-1] + f[:, 1:])
-        w = np.full(n + 1, 1.0 / n)
-        w[[0, -1]] = 0.5 / n
+        h = duration * _row(self.widths, X.shape[0])
+        defects = X[:, 1:] - X[:, :-1] - 0.5 * h * (f[:, :-1] + f[:, 1:])
+        w = np.zeros(self.count + 1)
+        w[:-1] += 0.5 * self.widths
+        w[1:] += 0.5 * self.widths
         return Discretization(defects, X, U, self.state_tau, w, res)
 
     def interpolate_controls(self, tau, U):
@@ -83,8 +133,8 @@ class Trapezoidal:
         return _interpolate_linear(self.control_tau, U, tau)
 
 
-class HermiteSimpson:
-    """Separated Hermite-Simpson collocation on ``intervals`` equal intervals.
+class HermiteSimpson(_Mesh):
+    """Separated Hermite-Simpson collocation on ``intervals`` intervals.
 
     States live at the mesh points and interval midpoints (2N+1 nodes); controls
     at the mesh points, linear in between (the midpoint control is the mean of
@@ -98,23 +148,28 @@ class HermiteSimpson:
 
     name = "hs"
 
-    def __init__(self, intervals=100):
-        if int(intervals) < 1:
-            raise ValueError(f"HermiteSimpson(intervals={intervals}): need at least 1 interval")
-        self.intervals = int(intervals)
+    def __init__(self, intervals=100, breaks=None):
+        super().__init__(intervals, breaks)
 
-    def __repr__(self):
-        return f"HermiteSimpson(intervals={self.intervals})"
+    def _with_breaks(self, breaks):
+        return HermiteSimpson(breaks=breaks)
+
+    @property
+    def intervals(self):
+        return self.count
 
     @cached_property
     def state_tau(self):
         """Normalized times of the state nodes: mesh points and midpoints interleaved."""
-        return np.linspace(0.0, 1.0, 2 * self.intervals + 1)
+        tau = np.empty(2 * self.count + 1)
+        tau[0::2] = self.breaks
+        tau[1::2] = 0.5 * (self.breaks[:-1] + self.breaks[1:])
+        return tau
 
-    @cached_property
+    @property
     def control_tau(self):
         """Normalized times of the control nodes: the mesh points."""
-        return np.linspace(0.0, 1.0, self.intervals + 1)
+        return self.breaks
 
     @property
     def points_tau(self):
@@ -127,39 +182,40 @@ class HermiteSimpson:
         X: states at the 2N+1 nodes; U: controls at the N+1 mesh points;
         duration: phase length (s). Path limits hold at all 2N+1 nodes.
         """
-        n = self.intervals
-        h = duration / n
+        n = self.count
         order = np.empty(2 * n + 1, dtype=int)
         order[0::2] = np.arange(n + 1)
         order[1::2] = n + 1 + np.arange(n)
         u_all = ca.horzcat(U, 0.5 * (U[:, :-1] + U[:, 1:]))[:, order.tolist()]
         res = evaluate(X, u_all)
         f = res["xdot"]
+        h = duration * _row(self.widths, X.shape[0])
         xk, xc, x1 = X[:, 0:-1:2], X[:, 1::2], X[:, 2::2]
         fk, fc, f1 = f[:, 0:-1:2], f[:, 1::2], f[:, 2::2]
         hermite = xc - 0.5 * (xk + x1) - h / 8 * (fk - f1)
         simpson = x1 - xk - h / 6 * (fk + 4 * fc + f1)
         w = np.zeros(2 * n + 1)
-        w[0:-1:2] += 1.0
-        w[2::2] += 1.0
-        w[1::2] = 4.0
-        defects = ca.horzcat(hermite, simpson)
-        return Discretization(defects, X, u_all, self.state_tau, w / (6 * n), res)
+        w[0:-1:2] += self.widths / 6
+        w[2::2] += self.widths / 6
+        w[1::2] = 4 * self.widths / 6
+        return Discretization(ca.horzcat(hermite, simpson), X, u_all, self.state_tau, w, res)
 
     def interpolate_controls(self, tau, U):
         """Controls at ``tau``, linear between mesh points (as collocated)."""
         return _interpolate_linear(self.control_tau, U, tau)
 
 
-class Radau:
-    """Multi-segment LGR collocation: ``segments`` equal segments of ``degree`` points."""
+class Radau(_Mesh):
+    """Multi-segment LGR collocation: ``segments`` segments of ``degree`` points."""
 
     name = "lgr"
+    label = "segments"
 
-    def __init__(self, segments=20, degree=4):
-        if int(segments) < 1 or int(degree) < 1:
-            raise ValueError(f"Radau(segments={segments}, degree={degree}): both must be >= 1")
-        self.segments, self.degree = int(segments), int(degree)
+    def __init__(self, segments=20, degree=4, breaks=None):
+        if int(degree) < 1:
+            raise ValueError(f"Radau(degree={degree}): must be >= 1")
+        super().__init__(segments, breaks)
+        self.degree = int(degree)
         c = np.array([0.0] + ca.collocation_points(self.degree, "radau"))
         self._c = c
         # D[i, j] = d/dtau of Lagrange basis j (through all d+1 points) at collocation point i
@@ -168,14 +224,21 @@ class Radau:
         # Radau IIA quadrature weights (basis through the d collocation points only)
         self._B = np.array([_lagrange_integral(c[1:], i) for i in range(self.degree)])
 
-    def __repr__(self):
-        return f"Radau(segments={self.segments}, degree={self.degree})"
+    def _with_breaks(self, breaks):
+        return Radau(degree=self.degree, breaks=breaks)
+
+    def _repr_extra(self):
+        return f", degree={self.degree}"
+
+    @property
+    def segments(self):
+        return self.count
 
     @cached_property
     def state_tau(self):
         """Normalized times of the state nodes (tau = 0 and every collocation point)."""
-        s = self.segments
-        return np.concatenate([[0.0]] + [(j + self._c[1:]) / s for j in range(s)])
+        inner = [b + self._c[1:] * w for b, w in zip(self.breaks[:-1], self.widths, strict=True)]
+        return np.concatenate([[0.0], *inner])
 
     @cached_property
     def control_tau(self):
@@ -187,27 +250,31 @@ class Radau:
         """Where dynamics and path limits are evaluated: the collocation points."""
         return self.control_tau
 
+    @property
+    def point_weights(self):
+        """Quadrature weight of each collocation point over tau in [0, 1]."""
+        return np.concatenate([self._B * w for w in self.widths])
+
     def discretize(self, X, U, duration, evaluate):
-        """Defects ``sum_l D_il x_l - h f(x_i, u_i)`` for every segment (h = T / S)."""
-        s, d = self.segments, self.degree
-        h = duration / s
+        """Defects ``sum_l D_il x_l - h_j f(x_i, u_i)`` for every segment j."""
+        d = self.degree
         res = evaluate(X[:, 1:], U)
         f = res["xdot"]
         D = ca.DM(self._D)
         defects = []
-        for j in range(s):
+        for j, width in enumerate(self.widths):
             xs = X[:, j * d : (j + 1) * d + 1]
-            defects.append(ca.mtimes(xs, D.T) - h * f[:, j * d : (j + 1) * d])
-        w = np.tile(self._B, s) / s
-        return Discretization(ca.horzcat(*defects), X[:, 1:], U, self.control_tau, w, res)
+            defects.append(ca.mtimes(xs, D.T) - duration * width * f[:, j * d : (j + 1) * d])
+        return Discretization(ca.horzcat(*defects), X[:, 1:], U, self.control_tau,
+                              self.point_weights, res)
 
     def interpolate_controls(self, tau, U):
         """Controls at ``tau``: in each segment the polynomial of degree d-1 through its
         d collocation points (what the Radau quadrature integrates exactly)."""
-        S, d = self.segments, self.degree
+        d = self.degree
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
-        j = np.clip(np.floor(tau * S).astype(int), 0, S - 1)
-        s = tau * S - j
+        j = self.interval_of(tau)
+        s = (tau - self.breaks[j]) / self.widths[j]
         U = np.atleast_2d(np.asarray(U, dtype=float))
         c = self._c[1:]
         out = np.zeros((U.shape[0], tau.size))
@@ -218,6 +285,11 @@ class Radau:
                     basis *= (s - c[k]) / (c[i] - c[k])
             out += U[:, j * d + i] * basis
         return out
+
+
+def _row(values, rows):
+    """A DM with ``values`` repeated on ``rows`` rows."""
+    return ca.repmat(ca.DM(np.asarray(values, float)).T, rows, 1)
 
 
 def _lagrange_basis(c, j):
