@@ -425,7 +425,16 @@ def _final_conditions(problem, model, x, scale):
         ci = math.cos(math.radians(tg.inclination))
         out.append(("final inclination misses target.inclination", h[2] / ca.norm_2(h), ci, ci,
                     1.0, "(cos)"))
-    if tg.semi_major_axis is not None or tg.perigee_altitude is not None:
+    if tg.perigee_altitude is not None and tg.perigee_altitude == tg.apogee_altitude:
+        # circular: energy and |h| have parallel gradients there; use radius, speed, r.v = 0
+        rc = R + tg.perigee_altitude
+        out.append(("final radius misses the circular target orbit", ca.norm_2(r), rc, rc,
+                    0.1 * R, "m"))
+        out.append(("final speed misses the circular orbit speed", speed,
+                    math.sqrt(mu / rc), math.sqrt(mu / rc), vc, "m/s"))
+        out.append(("final flight-path angle misses the circular orbit (r.v = 0)",
+                    ca.dot(r, v) / (ca.norm_2(r) * speed), 0.0, 0.0, 1.0, "(sin)"))
+    elif tg.semi_major_axis is not None or tg.perigee_altitude is not None:
         if tg.semi_major_axis is not None:
             a, e = tg.semi_major_axis, tg.eccentricity
         else:
