@@ -449,6 +449,12 @@ def _final_conditions(problem, model, x, scale):
     return out
 
 
+def default_method(problem):
+    """Hermite-Simpson on 100 intervals for the flat model; Radau, 8 segments of degree 4
+    per phase, on the round Earth (smooth orbital phases favour high order)."""
+    return HermiteSimpson(100) if problem.model == "flat" else Radau(8, 4)
+
+
 def per_phase(method, n):
     """One transcription per phase from one (shared) or a sequence of ``n``."""
     if isinstance(method, (list, tuple)):
@@ -664,8 +670,8 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
 
     Parameters
     ----------
-    method : HermiteSimpson or Radau
-        Transcription (default ``HermiteSimpson(100)``).
+    method : Trapezoidal, HermiteSimpson or Radau, or one per phase
+        Transcription (default :func:`default_method`).
     steering : str
         Override ``problem.steering``: ``gravity_turn``, ``free`` or ``vertical``.
     objective : callable
@@ -697,7 +703,7 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
     Solution
         ``success`` only if IPOPT converged; otherwise ``status`` and ``diagnosis``.
     """
-    method = method or HermiteSimpson(100)
+    method = method or default_method(problem)
     steering = steering or problem.steering
     kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective}
     if steering == "free" and warm_start is None and continuation == "always":
