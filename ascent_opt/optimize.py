@@ -222,8 +222,7 @@ class _Vars:
         self.z, self.lb, self.ub, self.x0, self.s = [], [], [], [], []
 
     def add(self, shape, lb, ub, x0, scale):
-        """New variables of ``shape``; bounds, guess and scale broadcast to it (a 1-D array
-        of one value per row of a matrix is a column)."""
+        """New variables of ``shape``; bounds, guess and scale broadcast to it."""
         n = int(np.prod(shape))
         z = SYM.sym(f"z{len(self.z)}", *shape)
         scale = _fit(scale, shape)
@@ -239,11 +238,8 @@ class _Vars:
 
 
 def _fit(value, shape):
-    """``value`` broadcast to ``shape``; a 1-D array matching the rows becomes a column."""
-    v = np.asarray(value, dtype=float)
-    if len(shape) == 2 and v.ndim == 1 and v.size == shape[0] and v.size != shape[1]:
-        v = v.reshape(-1, 1)
-    return np.broadcast_to(v, shape)
+    """``value`` broadcast to ``shape`` (numpy rules: per-row values come as a column)."""
+    return np.broadcast_to(np.asarray(value, dtype=float), shape)
 
 
 class _Cons:
@@ -545,7 +541,8 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         t_guess = tr_t[0] + tau_x * (tr_t[-1] - tr_t[0])
         xg = np.vstack([np.interp(t_guess, tr_t, traj[n][idx]) for n in state_names])
         lbx, ubx = _state_bounds(problem, model, ph)
-        X = V.add((nx, len(tau_x)), lbx, ubx, np.clip(xg, lbx[:, None], ubx[:, None]), scale)
+        X = V.add((nx, len(tau_x)), lbx[:, None], ubx[:, None],
+                  np.clip(xg, lbx[:, None], ubx[:, None]), scale[:, None])
         U = _controls(V, problem, model, ph, tr_t[0] + tau_u * (tr_t[-1] - tr_t[0]), tr_t,
                       {n: traj[n][idx] for n in names(model.controls)})
         if not flat and ph.steer:  # a unit thrust direction at every control node

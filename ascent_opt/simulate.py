@@ -433,9 +433,9 @@ def _control_law(problem, ph, res, method, t0):
         kind = "attitude"
         U = U.copy()
         U[1] += np.interp(res.control_time, res.point_time, res.point_states["gamma"])
+    samples = CONTROL_SAMPLES * (getattr(method, "degree", 1))  # polynomials need more
     tau = np.unique(np.concatenate([
-        np.linspace(0.0, 1.0, CONTROL_SAMPLES * (len(method.control_tau) - 1) + 1),
-        method.breaks]))
+        np.linspace(0.0, 1.0, samples * (len(method.control_tau) - 1) + 1), method.breaks]))
     u_fine = method.interpolate_controls(tau, U)
     T = float(res.time[-1] - res.time[0])
     return kind, tuple(tau), np.concatenate([[t0, T], u_fine.ravel(order="F")])

@@ -190,12 +190,13 @@ class HermiteSimpson(_Mesh):
         res = evaluate(X, u_all)
         f = res["xdot"]
         h = duration * _row(self.widths, X.shape[0])
-        xk, xc, x1 = X[:, 0:-1:2], X[:, 1::2], X[:, 2::2]
-        fk, fc, f1 = f[:, 0:-1:2], f[:, 1::2], f[:, 2::2]
+        even = slice(0, 2 * n, 2)  # not 0:-1:2, which CasADi reads wrongly for one row
+        xk, xc, x1 = X[:, even], X[:, 1::2], X[:, 2::2]
+        fk, fc, f1 = f[:, even], f[:, 1::2], f[:, 2::2]
         hermite = xc - 0.5 * (xk + x1) - h / 8 * (fk - f1)
         simpson = x1 - xk - h / 6 * (fk + 4 * fc + f1)
         w = np.zeros(2 * n + 1)
-        w[0:-1:2] += self.widths / 6
+        w[0 : 2 * n : 2] += self.widths / 6
         w[2::2] += self.widths / 6
         w[1::2] = 4 * self.widths / 6
         return Discretization(ca.horzcat(hermite, simpson), X, u_all, self.state_tau, w, res)
@@ -273,7 +274,8 @@ class Radau(_Mesh):
         d collocation points (what the Radau quadrature integrates exactly)."""
         d = self.degree
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
-        j = self.interval_of(tau)
+        # a segment's last collocation point is its end: it belongs to that segment
+        j = np.clip(np.searchsorted(self.breaks, tau, side="left") - 1, 0, self.count - 1)
         s = (tau - self.breaks[j]) / self.widths[j]
         U = np.atleast_2d(np.asarray(U, dtype=float))
         c = self._c[1:]
