@@ -707,8 +707,7 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
         warm_start = solve(problem, method, "gravity_turn", continuation="never", **kw)
         if not warm_start.success:
             warm_start = None
-    sol = _solve_once(problem, method, steering, warm_start, resimulate or steering == "free",
-                      **kw)
+    sol = _solve_once(problem, method, steering, warm_start, resimulate, **kw)
     if not sol.success and steering == "free" and warm_start is None and continuation == "auto":
         sol = solve(problem, method, steering, continuation="always", resimulate=resimulate,
                     **kw)

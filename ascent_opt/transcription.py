@@ -20,7 +20,7 @@ mesh, and :meth:`refined` splits chosen intervals, which is how mesh refinement
 """
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import casadi as ca
 import numpy as np
@@ -217,13 +217,7 @@ class Radau(_Mesh):
             raise ValueError(f"Radau(degree={degree}): must be >= 1")
         super().__init__(segments, breaks)
         self.degree = int(degree)
-        c = np.array([0.0] + ca.collocation_points(self.degree, "radau"))
-        self._c = c
-        # D[i, j] = d/dtau of Lagrange basis j (through all d+1 points) at collocation point i
-        self._D = np.array([[_lagrange_derivative(c, j, c[i]) for j in range(len(c))]
-                            for i in range(1, len(c))])
-        # Radau IIA quadrature weights (basis through the d collocation points only)
-        self._B = np.array([_lagrange_integral(c[1:], i) for i in range(self.degree)])
+        self._c, self._D, self._B = _radau_tables(self.degree)
 
     def _with_breaks(self, breaks):
         return Radau(degree=self.degree, breaks=breaks)
@@ -287,6 +281,20 @@ class Radau(_Mesh):
                     basis *= (s - c[k]) / (c[i] - c[k])
             out += U[:, j * d + i] * basis
         return out
+
+
+@lru_cache(maxsize=16)
+def _radau_tables(degree):
+    """Nodes (0 and the Radau points), differentiation matrix and quadrature weights."""
+    c = np.array([0.0] + ca.collocation_points(degree, "radau"))
+    # D[i, j] = d/dtau of Lagrange basis j (through all d+1 points) at collocation point i
+    D = np.array([[_lagrange_derivative(c, j, c[i]) for j in range(len(c))]
+                  for i in range(1, len(c))])
+    # Radau IIA quadrature weights (basis through the d collocation points only)
+    B = np.array([_lagrange_integral(c[1:], i) for i in range(degree)])
+    for a in (c, D, B):
+        a.setflags(write=False)
+    return c, D, B
 
 
 def _row(values, rows):
