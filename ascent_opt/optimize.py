@@ -662,7 +662,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
 
 def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt=None,
           warm_start=None, continuation="auto", mesh_tolerance=None, max_refinements=6,
-          raise_on_failure=False, resimulate=True, log_file=None):
+          raise_on_failure=False, resimulate=True, log_file=None, progress=None):
     """Solve the optimal ascent of ``problem``.
 
     Parameters
@@ -694,6 +694,9 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
         ``mesh_history`` report the estimates.
     log_file : str
         Write IPOPT's log to this file (nothing is printed on stdout).
+    progress : bool or callable
+        ``True`` prints each IPOPT iteration (objective, infeasibility) on stderr; a
+        callable receives ``(iteration, objective, infeasibility)``.
 
     Returns
     -------
@@ -702,7 +705,7 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
     """
     method = method or default_method(problem)
     steering = steering or problem.steering
-    kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective}
+    kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "progress": progress}
     if steering == "free" and warm_start is None and continuation == "always":
         warm_start = solve(problem, method, "gravity_turn", continuation="never", **kw)
         if not warm_start.success:
@@ -766,8 +769,60 @@ def _solution_trajectory(sol):
                       tuple(p.name for p in sol.plan), tuple(events), sol.losses)
 
 
+class _Progress(ca.Callback):
+    """IPOPT iteration monitor: ``report(iteration, objective, infeasibility)`` each step
+    (objective in the problem's units, infeasibility as the largest scaled constraint
+    violation), or lines on stderr when ``report`` is True."""
+
+    def __init__(self, built, report):
+        ca.Callback.__init__(self)
+        self._nx, self._ng = built.nlp["x"].numel(), built.nlp["g"].numel()
+        self._lbg, self._ubg = built.lbg, built.ubg
+        self._unscale = built.obj_scale * built.obj_sign
+        self._report = report if callable(report) else self._print
+        self.iteration = 0
+        self.construct("progress", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = ca.nlpsol_out(i)
+        if n in ("x", "lam_x"):
+            return ca.Sparsity.dense(self._nx)
+        if n in ("g", "lam_g"):
+            return ca.Sparsity.dense(self._ng)
+        if n == "f":
+            return ca.Sparsity.dense(1)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+        f = float(arg[ca.nlpsol_out().index("f")]) * self._unscale
+        infeasibility = float(np.max(np.maximum(g - self._ubg, self._lbg - g), initial=0.0))
+        self._report(self.iteration, f, infeasibility)
+        self.iteration += 1
+        return [0]
+
+    @staticmethod
+    def _print(iteration, objective, infeasibility):
+        import sys
+
+        print(f"ipopt iter {iteration:4d}  objective {objective:+.8e}  "
+              f"infeasibility {infeasibility:.2e}", file=sys.stderr, flush=True)
+
+
 def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, log_file=None,
-                objective=None, guess=None):
+                objective=None, guess=None, progress=None):
     t0 = time.perf_counter()
     if warm_start is not None:
         guess = _guess_from_solution(problem, warm_start, steering)
@@ -776,8 +831,12 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
     if log_file:
         opts.update({"output_file": str(log_file), "file_print_level": 5})
     opts.update(ipopt or {})
-    solver = ca.nlpsol("ascent", "ipopt", built.nlp, {"ipopt": opts, "print_time": False,
-                                                        "error_on_fail": False})
+    nlp_opts = {"ipopt": opts, "print_time": False, "error_on_fail": False}
+    monitor = None
+    if progress:
+        monitor = _Progress(built, progress)
+        nlp_opts["iteration_callback"] = monitor
+    solver = ca.nlpsol("ascent", "ipopt", built.nlp, nlp_opts)
     build_s = time.perf_counter() - t0
     t1 = time.perf_counter()
     res = solver(x0=built.x0, lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg)
