@@ -557,3 +557,18 @@ def test_cli_failed_solve_exits_1_with_json_only(tmp_path, capfd):
     assert doc["status"] != "Solve_Succeeded"
     assert doc["diagnosis"]
 
+
+
+def test_progress_reports_every_iteration_and_ends_at_the_optimum(capfd):
+    """progress=callable sees IPOPT's iterations 0..n with the objective in problem units;
+    progress=True writes them to stderr, never to stdout."""
+    seen = []
+    sol = solve(load_problem("goddard_cops"), Trapezoidal(60), resimulate=False,
+                progress=lambda k, f, inf: seen.append((k, f, inf)))
+    assert [k for k, _, _ in seen] == list(range(sol.iterations + 1))
+    assert seen[-1][1] == pytest.approx(sol.objective, rel=1e-12)
+    assert seen[-1][2] < 1e-6
+    solve(load_problem("goddard_cops"), Trapezoidal(30), resimulate=False, progress=True)
+    out, err = capfd.readouterr()
+    assert out == ""
+    assert "ipopt iter    0" in err and "infeasibility" in err
