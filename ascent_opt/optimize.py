@@ -84,7 +84,7 @@ def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
             steer=steering == "free", throttle=_throttle(stage),
             duration=stage.burn_time(problem.earth.g0) if fixed else None,
             end_mass=None if last or fixed else burnout_mass, min_mass=burnout_mass,
-            drop_after=0.0 if last else stage.dry_mass))
+            drop_after=veh.dropped_after(k)))
         if not last and stage.coast_after > 0:
             phases.append(PhasePlan(f"coast_{stage.name}", k + 1, vertical=steering == "vertical",
                                     steer=problem.model == "round",

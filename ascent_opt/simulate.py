@@ -360,7 +360,7 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
             break
         fl.events.append(Event("burnout", fl.t))
         if k < nstage - 1:
-            fl.x[-1] -= stage.dry_mass
+            fl.x[-1] -= problem.vehicle.dropped_after(k)
             fl.events.append(Event("staging", fl.t))
             if stage.coast_after > 0:
                 ended = fl.segment("coast", k + 1, "along", 0.0, stage.coast_after,

@@ -131,12 +131,16 @@ def _is_table(cd):
 class Vehicle:
     """A stack of stages fired in order, carrying a payload.
 
-    ``stages[0]`` lifts off; at each burn-out its dry mass is dropped.
+    ``stages[0]`` lifts off; at each burn-out its dry mass is dropped. A payload
+    fairing of ``fairing_mass`` (kg) is jettisoned at the burn-out of stage
+    ``fairing_stage`` (0-based; it must not be the last stage).
     """
 
     stages: tuple[Stage, ...]
     payload_mass: float = 0.0
     name: str = "vehicle"
+    fairing_mass: float = 0.0
+    fairing_stage: int = 0
 
     def __post_init__(self):
         if not self.stages:
@@ -146,15 +150,28 @@ class Vehicle:
             if not isinstance(s, Stage):
                 raise ProblemError(f"vehicle.stages holds {s!r}: each entry must be a Stage")
         non_negative("vehicle.payload_mass", self.payload_mass, "kg")
+        non_negative("vehicle.fairing_mass", self.fairing_mass, "kg")
+        k = self.fairing_stage
+        if self.fairing_mass > 0 and (not isinstance(k, int) or not 0 <= k < len(self.stages) - 1):
+            raise ProblemError(
+                f"vehicle.fairing_stage = {k!r}: the fairing is dropped at the burn-out of a "
+                f"stage 0..{len(self.stages) - 2} (not the last stage)")
 
     @property
     def liftoff_mass(self):
         """Total mass at ignition of the first stage (kg)."""
-        return sum(s.wet_mass for s in self.stages) + self.payload_mass
+        return self.mass_at_ignition(0)
 
     def mass_at_ignition(self, k):
         """Mass when stage k ignites (kg)."""
-        return sum(s.wet_mass for s in self.stages[k:]) + self.payload_mass
+        fairing = self.fairing_mass if k <= self.fairing_stage else 0.0
+        return sum(s.wet_mass for s in self.stages[k:]) + self.payload_mass + fairing
+
+    def dropped_after(self, k):
+        """Mass dropped at the burn-out of stage k (kg): its dry mass, and the fairing."""
+        if k == len(self.stages) - 1:
+            return 0.0
+        return self.stages[k].dry_mass + (self.fairing_mass if k == self.fairing_stage else 0.0)
 
     def thrust_to_weight(self, g0):
         """Lift-off thrust-to-weight ratio at sea level."""

@@ -18,6 +18,7 @@ from ascent_opt.earth import Earth, LaunchSite
 from ascent_opt.losses import LOSS_SERIES
 from ascent_opt.problem import Guidance, Problem
 from ascent_opt.simulate import model_for, simulate, stage_parameters
+from ascent_opt.validation import ProblemError
 from ascent_opt.vehicle import Stage, Vehicle
 
 G0 = 9.80665
@@ -401,3 +402,18 @@ def test_unpickled_trajectory_is_immutable(two_stage):
     tr = pickle.loads(pickle.dumps(two_stage))
     with pytest.raises(ValueError, match="read-only"):
         tr["V"][0] = 1.0
+
+
+def test_fairing_is_jettisoned_at_its_staging():
+    """A 500 kg fairing dropped at the first staging: the mass jump there is the first
+    stage's dry mass plus the fairing, and stage 2 ignites at mass_at_ignition(1)."""
+    p = problem("flat", two=True)
+    v = dataclasses.replace(p.vehicle, fairing_mass=500.0, fairing_stage=0)
+    tr = simulate(p.replace(vehicle=v))
+    assert v.liftoff_mass == pytest.approx(p.vehicle.liftoff_mass + 500.0)
+    t_stage = tr.event_time("staging")
+    k = int(np.flatnonzero(tr.time == t_stage)[0])
+    assert tr["m"][k] - tr["m"][k + 1] == pytest.approx(v.stages[0].dry_mass + 500.0, abs=1e-6)
+    assert tr["m"][k + 1] == pytest.approx(v.mass_at_ignition(1), abs=1e-6)
+    with pytest.raises(ProblemError, match="vehicle.fairing_stage = 1: the fairing is dropped"):
+        dataclasses.replace(p.vehicle, fairing_mass=500.0, fairing_stage=1)
