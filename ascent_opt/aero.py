@@ -4,12 +4,8 @@ Pure functions of floats or CasADi symbols, SI units. Drag acts opposite the
 air-relative velocity; lift (normal force) is perpendicular to it.
 """
 
-from functools import lru_cache
-
 import casadi as ca
 import numpy as np
-
-from .smooth import smooth_clip
 
 
 def dynamic_pressure(density, speed):
@@ -43,28 +39,35 @@ def relative_velocity(r_vec, v_vec, omega, wind=None):
     return vr if wind is None else vr - wind
 
 
-@lru_cache(maxsize=64)
-def _cd_table(machs, values):
-    return ca.interpolant("cd_of_mach", "bspline", [list(machs)], list(values))
-
-
 def drag_coefficient_model(drag_coefficient):
     """Return ``cd(mach)``, a smooth function of floats or CasADi symbols.
 
     ``drag_coefficient`` is a constant or a table ``((mach, cd), ...)`` with at
-    least 4 strictly increasing Mach numbers. Tables are interpolated by a cubic
-    B-spline (C2) and held constant outside their range by a smooth clamp.
+    least 2 strictly increasing Mach numbers. A table is interpolated linearly
+    with every corner rounded (the hinge ``max(0, M - M_k)`` replaced by
+    ``(x + sqrt(x^2 + w^2)) / 2``, w a tenth of the narrowest spacing, at most
+    Mach 0.05) and held constant beyond its ends: C-infinity, finite for any
+    Mach, and shape preserving: a rounded corner stays between its two lines, so
+    the curve never leaves the range of the table (a cubic spline through a sharp
+    transonic peak overshoots, even below zero).
     """
     if np.isscalar(drag_coefficient):
         cd = float(drag_coefficient)
         return lambda mach: cd + 0 * mach
     table = np.asarray(drag_coefficient, dtype=float)
-    machs, values = tuple(table[:, 0]), tuple(table[:, 1])
-    spline = _cd_table(machs, values)
-    lo, hi = machs[0], machs[-1]
-    width = 0.01 * (hi - lo)
+    machs, values = table[:, 0], table[:, 1]
+    slopes = np.concatenate([[0.0], np.diff(values) / np.diff(machs), [0.0]])
+    kinks = np.diff(slopes)  # slope change at each table Mach number
+    width = min(0.1 * float(np.min(np.diff(machs))), 0.05)
 
-    def cd(mach):
-        return spline(smooth_clip(mach, lo + 2 * width, hi - 2 * width, width))
+    def cd(mach):  # exact end values far out; a rounded corner stays on its own side
+        return float(values[0]) + sum(float(k) * _hinge(mach - float(m), width)
+                                      for k, m in zip(kinks, machs, strict=True))
 
     return cd
+
+
+def _hinge(x, width):
+    """Smooth ``max(0, x)``: ``(x + sqrt(x^2 + width^2)) / 2``."""
+    root = ca.sqrt if isinstance(x, (ca.SX, ca.MX, ca.DM)) else np.sqrt
+    return 0.5 * (x + root(x * x + width * width))

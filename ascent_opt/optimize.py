@@ -948,6 +948,7 @@ def _elastic_diagnosis(problem, method, steering, opts):
     and when, e.g. ``q exceeds max_dynamic_pressure by 18 kPa between t = 55 s and 80 s``.
     Empty if the elastic problem does not converge either."""
     built, _, _ = build(problem, method, steering, elastic=True)
+    opts = {**opts, "max_iter": min(int(opts.get("max_iter", 500)), 500)}
     solver = ca.nlpsol("elastic", "ipopt", built.nlp, {"ipopt": opts, "print_time": False,
                                                          "error_on_fail": False})
     res = solver(x0=built.x0, lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg)

@@ -94,10 +94,10 @@ class Limits:
     max_angle_of_attack: float = 90.0  # deg, bound on the optimizer's steering
 
     def __post_init__(self):
-        positive_or_inf("limits.max_dynamic_pressure", self.max_dynamic_pressure, "Pa")
-        positive_or_inf("limits.max_load_factor", self.max_load_factor)
-        positive_or_inf("limits.max_axial_load_factor", self.max_axial_load_factor)
-        positive_or_inf("limits.max_q_alpha", self.max_q_alpha, "Pa rad")
+        for name, unit in (("max_dynamic_pressure", "Pa"), ("max_load_factor", ""),
+                           ("max_axial_load_factor", ""), ("max_q_alpha", "Pa rad")):
+            value = positive_or_inf(f"limits.{name}", getattr(self, name), unit)
+            object.__setattr__(self, name, float(value))
         in_range("limits.max_angle_of_attack", self.max_angle_of_attack, 0.0, 180.0, "deg")
 
 
@@ -244,7 +244,7 @@ class Problem:
     objective: str = "maximize final_mass"
     stop_altitude: float | None = None
     max_time: float = 3000.0
-    pitchover_speed_bounds: tuple = (1.0, 300.0)
+    pitchover_speed_bounds: tuple = (20.0, 300.0)  # m/s; 20 m/s clears the tower
     pitchover_angle_bounds: tuple = (0.0, 45.0)
 
     def __post_init__(self):

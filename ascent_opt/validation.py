@@ -50,7 +50,9 @@ def in_range(field, value, lo, hi, unit=""):
 
 
 def positive_or_inf(field, value, unit=""):
-    """A number > 0, +inf allowed (meaning: no limit)."""
+    """A number > 0, +inf allowed (meaning: no limit; also the string "inf" of JSON)."""
+    if value == "inf":
+        return math.inf
     if isinstance(value, (bool, str)) or not _is_number(value):
         raise ProblemError(f"{field} = {value!r}: must be a number{_in(unit)}")
     x = float(value)

@@ -28,7 +28,7 @@ class Stage:
     reference_area : float
         Aerodynamic reference area S (m^2).
     drag_coefficient : float or tuple of (mach, C_D)
-        Constant C_D, or a table of at least 4 rows interpolated smoothly in Mach.
+        Constant C_D, or a table of at least 2 rows interpolated smoothly in Mach.
     lift_curve_slope : float
         Normal-force slope C_N_alpha (1/rad).
     min_throttle : float
@@ -109,9 +109,9 @@ def _check_drag_coefficient(name, cd):
         non_negative(name, cd)
         return
     table = np.asarray(cd, dtype=float) if _is_table(cd) else None
-    if table is None or table.ndim != 2 or table.shape[1] != 2 or table.shape[0] < 4:
+    if table is None or table.ndim != 2 or table.shape[1] != 2 or table.shape[0] < 2:
         raise ProblemError(
-            f"{name} = {cd!r}: must be a number or a table of at least 4 [mach, C_D] rows"
+            f"{name} = {cd!r}: must be a number or a table of at least 2 [mach, C_D] rows"
         )
     if not np.all(np.isfinite(table)) or np.any(table < 0):
         raise ProblemError(f"{name}: table entries must be finite and non-negative")

@@ -293,8 +293,8 @@ BAD_INPUT = {
         bad_toml(stage={"drag_coefficient": "[[0, 0.3], [1.0, 0.4], [0.5, 0.5], [2.0, 0.3]]"}),
         r"drag_coefficient: Mach numbers \[0\.0, 1\.0, 0\.5, 2\.0\] must increase strictly"),
     "short drag table": (
-        bad_toml(stage={"drag_coefficient": "[[0, 0.3], [1.0, 0.4]]"}),
-        r"drag_coefficient = .*: must be a number or a table of at least 4 \[mach, C_D\] rows"),
+        bad_toml(stage={"drag_coefficient": "[[0, 0.3]]"}),
+        r"drag_coefficient = .*: must be a number or a table of at least 2 \[mach, C_D\] rows"),
     "bad objective": (
         bad_toml(top='objective = "maximise final_mass"'),
         r"objective = 'maximise final_mass': write 'maximize <q>' or 'minimize <q>'"),
@@ -371,3 +371,12 @@ def test_replace_validates_again():
     problem = full_problem_api()
     with pytest.raises(ProblemError, match=r"max_time = -1 s: must be positive"):
         problem.replace(max_time=-1.0)
+
+
+def test_to_dict_round_trips_every_bundled_problem():
+    """problem_from_dict(to_dict(p)) == p, infinite limits written as "inf" included."""
+    from ascent_opt.problem import problem_from_dict, to_dict
+
+    for name in bundled_problems():
+        p = load_problem(name)
+        assert problem_from_dict(to_dict(p)) == p, name
