@@ -2,10 +2,14 @@
 
 The equations of motion are written once (:mod:`ascent_opt.dynamics`); the
 simulator (:func:`simulate`) and the direct-collocation optimizer
-(:func:`solve`, IPOPT) both call them.
+(:func:`solve`, IPOPT) both call them. :func:`compare` puts the free-steering
+optimum beside the best gravity turn; :mod:`ascent_opt.plotting` draws flights
+and solutions (imported on demand: ``from ascent_opt.plotting import dashboard``);
+:func:`save_result` / :func:`load_result` write and read JSON and CSV.
 """
 
 from .atmosphere import Atmosphere
+from .compare import Comparison, compare
 from .earth import Earth, LaunchSite, launch_site_velocity
 from .optimize import Solution, SolveError, solve
 from .problem import (
@@ -17,6 +21,7 @@ from .problem import (
     bundled_problems,
     load_problem,
 )
+from .results import LoadedResult, load_result, save_result
 from .simulate import simulate
 from .transcription import HermiteSimpson, Radau, Trapezoidal
 from .validation import ProblemError
@@ -26,5 +31,5 @@ __all__ = [
     "Atmosphere", "Earth", "LaunchSite", "launch_site_velocity", "Solution", "SolveError",
     "solve", "Guidance", "InitialState", "Limits", "Problem", "Target", "bundled_problems",
     "load_problem", "simulate", "HermiteSimpson", "Radau", "Trapezoidal", "ProblemError",
-    "Stage", "Vehicle",
+    "Stage", "Vehicle", "Comparison", "compare", "LoadedResult", "load_result", "save_result",
 ]

@@ -2,17 +2,27 @@
 
 ::
 
-    ascent-opt simulate [PROBLEM] [--json] [--out FILE.json] [--plot FILE.png]
+    ascent-opt simulate [PROBLEM] [--json] [--out FILE.json|FILE.csv] [--plot FILE.png]
     ascent-opt solve [PROBLEM] [--method hs|lgr|trapezoidal] [--nodes N] [--steering MODE]
-                     [--json] [--out FILE.json] [--plot FILE.png] [--log FILE]
-    ascent-opt validate [PROBLEM] [--json]
+                     [--json] [--out FILE.json|FILE.csv] [--plot FILE.png]
+                     [--mesh-tolerance TOL] [--max-iter N] [--log FILE]
+    ascent-opt compare [PROBLEM] [--pitchover SPEED ANGLE] [--method M] [--nodes N]
+                       [--json] [--out FILE.json|FILE.csv] [--plot FILE.png]
+                       [--max-iter N] [--log FILE]
+    ascent-opt validate [PROBLEM] [--json] [--out FILE.json] [--plot FILE.png]
     ascent-opt list [--json]
 
 PROBLEM is a ``.toml`` file or the name of a bundled problem (``problems/<name>.toml``);
 it defaults to the demo problem ``two_stage``.
 
-Exit status: 0 on success, 1 on a failed solve (IPOPT did not converge; the JSON is
-still printed with ``"success": false``, the status and the diagnosis), 2 on bad input
+``--out`` writes the JSON document (``.json``, the same as ``--json`` prints) or the
+time series with units and the summary and problem as ``#`` comment lines (``.csv``,
+see :mod:`ascent_opt.results`); ``--plot`` saves the dashboard of
+:func:`ascent_opt.plotting.dashboard` (``validate``: the model inputs).
+
+Exit status: 0 on success, 1 on a failed solve (IPOPT did not converge; for ``compare``:
+any candidate did not; the JSON is still printed with ``"success": false``, the status
+and the diagnosis, and the table marks the failed column), 2 on bad input
 (an invalid or missing problem, a file that cannot be written, or a usage error). Bad
 input is reported as one line ``ascent-opt: error: <message>`` on stderr, never as a
 traceback.
@@ -76,6 +86,8 @@ def main(argv=None) -> int:
     except OSError as e:  # unreadable problem, unwritable --out / --plot
         where = f": {e.filename}" if e.filename else ""
         return _error(f"{e.strerror or e}{where}")
+    except NotImplementedError as e:  # e.g. a model the optimizer does not handle yet
+        return _error(f"not supported: {e}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -95,11 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(or, with --json, one JSON document in SI units).",
     )
     _problem_argument(p)
-    p.add_argument("--json", action="store_true", help="print one JSON document (SI units)")
-    p.add_argument("--out", metavar="FILE.json", type=Path,
-                   help="also write the JSON document to FILE.json")
-    p.add_argument("--plot", metavar="FILE.png", type=Path,
-                   help="save altitude, speed, dynamic pressure and load factor plots")
+    _output_arguments(p, "altitude, speed, angles, q, load factor, mass, throttle")
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser(
@@ -110,21 +118,32 @@ def build_parser() -> argparse.ArgumentParser:
         "nodes are reported. IPOPT's log never reaches stdout (see --log).",
     )
     _problem_argument(p)
-    p.add_argument("--method", choices=("hs", "lgr", "trapezoidal"), default="hs",
-                   help="Hermite-Simpson (default), Legendre-Gauss-Radau or trapezoidal "
-                   "collocation")
-    p.add_argument("--nodes", type=int, default=None, metavar="N",
-                   help="mesh size per phase: Radau segments of degree 4 (default 25), or "
-                   "Hermite-Simpson / trapezoidal intervals (default 100 / 400)")
+    _method_arguments(p)
     p.add_argument("--steering", choices=("gravity_turn", "free", "vertical"), default=None,
                    help="override the problem's steering mode")
-    p.add_argument("--json", action="store_true", help="print one JSON document (SI units)")
-    p.add_argument("--out", metavar="FILE.json", type=Path,
-                   help="also write the JSON document to FILE.json")
-    p.add_argument("--plot", metavar="FILE.png", type=Path,
-                   help="save plots of the re-flown optimal trajectory")
-    p.add_argument("--log", metavar="FILE", type=Path, help="write IPOPT's log to FILE")
+    _output_arguments(p, "the re-flown optimum over its collocation points")
+    p.add_argument("--mesh-tolerance", type=float, default=None, metavar="TOL",
+                   help="refine the mesh until every interval's error estimate is below TOL")
+    _ipopt_arguments(p)
     p.set_defaults(func=_cmd_solve)
+
+    p = sub.add_parser(
+        "compare",
+        help="free-steering optimum vs best gravity turn (vs your pitch-over)",
+        description="Solve PROBLEM three ways on the same model and mesh: free steering, the "
+        "best gravity turn (pitch-over speed, kick angle and throttle optimized) and, with "
+        "--pitchover, a gravity turn with your pitch-over (only the throttle optimized). "
+        "Print a side-by-side table: final mass, speed and time, the velocity-loss budget, "
+        "max q and max load factor with when and where, the pitch-over.",
+    )
+    _problem_argument(p)
+    p.add_argument("--pitchover", nargs=2, type=float, metavar=("SPEED", "ANGLE"),
+                   help="add a hand-picked gravity turn: pitch-over at SPEED m/s, kick "
+                   "ANGLE deg from vertical")
+    _method_arguments(p)
+    _output_arguments(p, "every candidate overlaid, and their loss budgets")
+    _ipopt_arguments(p)
+    p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser(
         "validate",
@@ -133,6 +152,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _problem_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.add_argument("--out", metavar="FILE.json", type=Path,
+                   help="also write the JSON document to FILE.json")
+    p.add_argument("--plot", metavar="FILE.png", type=Path,
+                   help="save the model inputs (C_D(Mach), thrust, atmosphere) as FILE.png")
     p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser(
@@ -153,6 +176,52 @@ def _problem_argument(p):
     )
 
 
+def _output_arguments(p, what):
+    p.add_argument("--json", action="store_true", help="print one JSON document (SI units)")
+    p.add_argument("--out", metavar="FILE.json|FILE.csv", type=Path,
+                   help="also write the JSON document (.json) or the time series with units "
+                   "(.csv)")
+    p.add_argument("--plot", metavar="FILE.png", type=Path,
+                   help=f"save a dashboard PNG: {what}")
+
+
+def _method_arguments(p):
+    p.add_argument("--method", choices=("hs", "lgr", "trapezoidal"), default=None,
+                   help="Hermite-Simpson, Legendre-Gauss-Radau or trapezoidal collocation "
+                   "(default: hs on the flat model, lgr on the round Earth)")
+    p.add_argument("--nodes", type=int, default=None, metavar="N",
+                   help="mesh size per phase: Hermite-Simpson / trapezoidal intervals "
+                   "(default 100 / 400) or Radau segments of degree 4 (default 8)")
+
+
+def _ipopt_arguments(p):
+    p.add_argument("--max-iter", type=int, default=None, metavar="N",
+                   help="stop IPOPT after N iterations (default 3000); a solve that stops "
+                   "there counts as failed")
+    p.add_argument("--log", metavar="FILE", type=Path, help="write IPOPT's log to FILE")
+
+
+def _ipopt(args):
+    if args.max_iter is None:
+        return None
+    if args.max_iter < 0:
+        raise _BadInput(f"--max-iter {args.max_iter}: must be zero or a positive integer")
+    return {"max_iter": args.max_iter}
+
+
+def _method(args, problem):
+    from .transcription import HermiteSimpson, Radau, Trapezoidal
+
+    if args.nodes is not None and args.nodes < 1:
+        raise _BadInput(f"--nodes {args.nodes}: must be a positive integer")
+    kind = args.method or ("hs" if problem.model == "flat" else "lgr")
+    if kind == "hs":
+        return HermiteSimpson(args.nodes or 100)
+    if kind == "trapezoidal":
+        return Trapezoidal(args.nodes or 400)
+    return Radau(args.nodes or 8, 4)
+
+
 # ---------------------------------------------------------------- subcommands
 
 
@@ -160,19 +229,23 @@ def _cmd_simulate(args) -> int:
     from .simulate import simulate  # imported here so 'list' and 'validate' stay fast
 
     problem, source = _load(args.problem)
-    _check_suffix(args.out, ".json", "--out")
+    _check_suffix(args.out, (".json", ".csv"), "--out")
     _check_suffix(args.plot, ".png", "--plot")
     traj = simulate(problem)
     doc = simulation_document(problem, traj, source)
-    if args.out is not None:
-        args.out.write_text(_dumps(doc) + "\n")
+    _write_out(args.out, doc, traj, problem, source)
     if args.plot is not None:
-        _quick_plot(traj, args.plot, title=problem.name)
+        from .plotting import dashboard
+
+        fig = dashboard(traj, labels=[f"{problem.guidance.program.replace('_', ' ')} "
+                                      "(simulated)"], limits=problem.limits,
+                        title=f"{problem.name}: {traj.message}")
+        _save_figure(fig, args.plot)
     if args.json:
         print(_dumps(doc))
     else:
         print(format_summary(doc))
-        for flag, path in (("JSON", args.out), ("plot", args.plot)):
+        for flag, path in (("results", args.out), ("plot", args.plot)):
             if path is not None:
                 print(f"{flag} written to {path}")
     return EXIT_OK
@@ -180,25 +253,23 @@ def _cmd_simulate(args) -> int:
 
 def _cmd_solve(args) -> int:
     from .optimize import solve
-    from .transcription import HermiteSimpson, Radau, Trapezoidal
 
     problem, source = _load(args.problem)
-    _check_suffix(args.out, ".json", "--out")
+    _check_suffix(args.out, (".json", ".csv"), "--out")
     _check_suffix(args.plot, ".png", "--plot")
-    if args.nodes is not None and args.nodes < 1:
-        raise _BadInput(f"--nodes {args.nodes}: must be a positive integer")
-    if args.method == "hs":
-        method = HermiteSimpson(args.nodes or 100)
-    elif args.method == "trapezoidal":
-        method = Trapezoidal(args.nodes or 400)
-    else:
-        method = Radau(args.nodes or 25, 4)
-    sol = solve(problem, method, args.steering, log_file=args.log)
+    method = _method(args, problem)
+    if args.mesh_tolerance is not None and not args.mesh_tolerance > 0:
+        raise _BadInput(f"--mesh-tolerance {args.mesh_tolerance}: must be positive")
+    sol = solve(problem, method, args.steering, log_file=args.log,
+                mesh_tolerance=args.mesh_tolerance, ipopt=_ipopt(args))
     doc = solution_document(problem, sol, source)
-    if args.out is not None:
-        args.out.write_text(_dumps(doc) + "\n")
-    if args.plot is not None and sol.resimulation is not None:
-        _quick_plot(sol.resimulation, args.plot, title=f"{problem.name} (optimal)")
+    _write_out(args.out, doc, sol if sol.resimulation is not None else None, problem, source)
+    if args.plot is not None:
+        from .plotting import dashboard
+
+        state = "optimal" if sol.success else f"NOT converged: {sol.status}"
+        fig = dashboard(sol, losses=True, title=f"{problem.name} ({state})")
+        _save_figure(fig, args.plot)
     if args.json:
         print(_dumps(doc))
     else:
@@ -255,7 +326,75 @@ def format_solution(doc):
     return "\n".join(lines)
 
 
+def _cmd_compare(args) -> int:
+    from .compare import compare
+
+    problem, source = _load(args.problem)
+    _check_suffix(args.out, (".json", ".csv"), "--out")
+    _check_suffix(args.plot, ".png", "--plot")
+    method = _method(args, problem)
+    result = compare(problem, tuple(args.pitchover) if args.pitchover else None, method,
+                     log_file=args.log, ipopt=_ipopt(args))
+    doc = comparison_document(result, source)
+    if args.out is not None:
+        if args.out.suffix.lower() == ".csv":
+            args.out.write_text(comparison_csv(result))
+        else:
+            args.out.write_text(_dumps(doc) + "\n")
+    if args.plot is not None:
+        from .plotting import dashboard
+
+        fig = dashboard(result, losses=True,
+                        title=f"{problem.name}: {problem.objective.replace('_', ' ')}")
+        _save_figure(fig, args.plot)
+    if args.json:
+        print(_dumps(doc))
+    else:
+        print(result.table())
+        for flag, path in (("table", args.out), ("plot", args.plot)):
+            if path is not None:
+                print(f"{flag} written to {path}")
+    return EXIT_OK if result.success else EXIT_FAILED
+
+
+def comparison_document(result, source=None):
+    """The ``compare --json`` document: :meth:`ascent_opt.compare.Comparison.to_dict` plus
+    ``source`` (SI units; one entry of ``rows`` per candidate, in table order)."""
+    doc = result.to_dict()
+    doc["source"] = None if source is None else str(source)
+    return doc
+
+
+def comparison_csv(result):
+    """One CSV line per candidate (SI units in the header), losses as ``loss_<term>``."""
+    import csv
+    import io
+
+    rows = []
+    for r in result.rows:
+        d = r.to_dict()
+        losses = d.pop("losses")
+        d.update({f"loss_{k}": v for k, v in losses.items()})
+        rows.append(d)
+    units = {"final_flight_path_angle": "deg", "pitchover_angle": "deg"}
+    from .compare import ROW_UNITS
+
+    def unit(k):
+        u = "m/s" if k.startswith("loss_") else units.get(k, ROW_UNITS.get(k, ""))
+        return f"{k} [{u}]" if u and k != "objective" else k
+
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow([unit(k) for k in rows[0]])
+    for d in rows:
+        writer.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v)
+                         for v in d.values()])
+    return buf.getvalue()
+
+
 def _cmd_validate(args) -> int:
+    _check_suffix(getattr(args, "out", None), ".json", "--out")
+    _check_suffix(getattr(args, "plot", None), ".png", "--plot")
     try:
         problem, source = _load(args.problem)
     except ProblemError as e:
@@ -274,6 +413,12 @@ def _cmd_validate(args) -> int:
         "liftoff_thrust_to_weight": v.thrust_to_weight(problem.earth.g0),
         "objective": problem.objective,
     }
+    if args.out is not None:
+        args.out.write_text(_dumps(doc) + "\n")
+    if args.plot is not None:
+        from .plotting import plot_problem
+
+        _save_figure(plot_problem(problem), args.plot)
     print(_dumps(doc) if args.json else f"ok: {problem.name}")
     return EXIT_OK
 
@@ -310,8 +455,29 @@ def _load(name_or_path):
 
 
 def _check_suffix(path, suffix, flag):
-    if path is not None and path.suffix.lower() != suffix:
-        raise _BadInput(f"{flag} {str(path)!r}: the file name must end in {suffix}")
+    allowed = (suffix,) if isinstance(suffix, str) else tuple(suffix)
+    if path is not None and path.suffix.lower() not in allowed:
+        raise _BadInput(f"{flag} {str(path)!r}: the file name must end in "
+                        + " or ".join(allowed))
+
+
+def _write_out(path, doc, obj, problem, source):
+    """``--out``: the JSON document (.json) or the result's time series (.csv)."""
+    if path is None:
+        return
+    if path.suffix.lower() == ".csv":
+        if obj is None:
+            raise _BadInput(f"--out {str(path)!r}: no flown trajectory to write as CSV "
+                            "(the solve produced no re-flight); use a .json file")
+        from .results import save_result
+
+        save_result(obj, path, problem=problem, source=source)
+    else:
+        path.write_text(_dumps(doc) + "\n")
+
+
+def _save_figure(fig, path, dpi=120):
+    fig.savefig(path, dpi=dpi)
 
 
 def _error(message) -> int:
@@ -398,56 +564,3 @@ def format_summary(doc):
 
 def _minus(x):
     return 0.0 - x + 0.0  # no "-0.0" for a zero loss
-
-
-def _quick_plot(traj, path, title=None):
-    """Save a 2x2 overview (altitude, speed, dynamic pressure, load factor) as a PNG.
-
-    Altitude is drawn against downrange distance when the flight leaves the vertical,
-    else against time. Uses the Agg canvas directly: no pyplot state, never a window.
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    t = traj.time
-    fig = Figure(figsize=(10, 7), layout="constrained")
-    FigureCanvasAgg(fig)
-    ax = fig.subplots(2, 2)
-    altitude_km = traj["altitude"] / 1e3
-    if "range" in traj.series and traj["range"].max() - traj["range"].min() > 1e3:
-        ax[0, 0].plot(traj["range"] / 1e3, altitude_km)
-        ax[0, 0].set_xlabel("downrange distance [km]")
-    else:
-        ax[0, 0].plot(t, altitude_km)
-        ax[0, 0].set_xlabel("time [s]")
-    ax[0, 0].set_ylabel("altitude [km]")
-
-    if "speed" in traj.series:  # round model: inertial and air-relative speed
-        ax[0, 1].plot(t, traj["speed"], label="inertial")
-        ax[0, 1].plot(t, traj["air_speed"], "--", label="air-relative")
-        ax[0, 1].legend()
-    else:
-        ax[0, 1].plot(t, traj["V"])
-    ax[0, 1].set_ylabel("speed [m/s]")
-
-    ax[1, 0].plot(t, traj["dynamic_pressure"] / 1e3)
-    t_q, q_max, _ = traj.at_max("dynamic_pressure")
-    ax[1, 0].plot([t_q], [q_max / 1e3], "o", label=f"max q = {q_max / 1e3:.1f} kPa")
-    ax[1, 0].legend()
-    ax[1, 0].set_ylabel("dynamic pressure q [kPa]")
-
-    ax[1, 1].plot(t, traj["load_factor"], label="total")
-    ax[1, 1].plot(t, traj["load_factor_axial"], "--", label="axial")
-    ax[1, 1].legend()
-    ax[1, 1].set_ylabel("load factor [g0]")
-
-    for a in (ax[0, 1], ax[1, 0], ax[1, 1]):
-        a.set_xlabel("time [s]")
-        for e in traj.events:
-            if e.name in ("staging", "pitchover"):
-                a.axvline(e.time, color="0.7", lw=0.8, ls=":")
-    for a in ax.flat:
-        a.grid(alpha=0.3)
-    if title:
-        fig.suptitle(f"{title}: {traj.message}")
-    fig.savefig(path, dpi=100)

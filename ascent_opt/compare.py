@@ -1,0 +1,401 @@
+"""Side-by-side comparisons: the free-steering optimum against gravity turns, and loss sweeps.
+
+:func:`compare` solves one problem three ways on the same model and mesh:
+
+* ``free steering``: :func:`~ascent_opt.optimize.solve` with ``steering="free"``,
+  the thrust angle a control at every node;
+* ``best gravity turn``: ``steering="gravity_turn"``, the optimizer picks only the
+  pitch-over speed V_po, the kick angle delta and the throttle (alpha = 0 after the kick);
+* ``hand-picked`` (optional): the same gravity turn with V_po and delta fixed by the user
+  (``problem.replace(pitchover_speed_bounds=(v, v), pitchover_angle_bounds=(d, d))``);
+  only the throttle is left to meet the targets.
+
+Each is a restriction of the one before, so the objectives can only get worse down the
+list (the table shows by how much, and where the velocity went).
+
+:func:`vertical_launch` and :func:`vertical_launch_losses` set up and fly the lecture's
+vertical launch at constant T/W (Stengel, Princeton MAE 342, "Launch Vehicle Design:
+Trajectories and Aerodynamics", slide "Typical velocity loss due to drag during launch":
+336 / 474 / 581 m/s for T/W = 2 / 3 / 4 at C_D S / m = 0.0002 m^2/kg).
+"""
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .atmosphere import Atmosphere
+from .earth import Earth
+from .losses import LossBudget
+from .optimize import Solution, solve
+from .problem import Guidance, Problem, to_dict
+from .simulate import simulate
+from .validation import ProblemError
+from .vehicle import Stage, Vehicle
+
+FREE = "free steering"
+BEST_GRAVITY_TURN = "best gravity turn"
+HAND_PICKED = "hand-picked"
+
+#: Units of the numeric fields of a :class:`ComparisonRow` (SI; angles of the pitch-over in deg).
+ROW_UNITS = {
+    "objective": "objective unit",
+    "final_mass": "kg",
+    "final_speed": "m/s",
+    "final_time": "s",
+    "final_altitude": "m",
+    "final_flight_path_angle": "deg",
+    "losses": "m/s",
+    "max_q": "Pa",
+    "max_q_time": "s",
+    "max_q_altitude": "m",
+    "max_load_factor": "g0",
+    "max_load_factor_time": "s",
+    "max_load_factor_altitude": "m",
+    "max_axial_load_factor": "g0",
+    "pitchover_speed": "m/s",
+    "pitchover_angle": "deg",
+}
+
+
+@dataclass(frozen=True)
+class ComparisonRow:
+    """One solved candidate (one column of :meth:`Comparison.table`), SI units.
+
+    The numbers are the optimizer's: states at the nodes, loss integrals by the
+    transcription's quadrature, peaks over the collocation points (where the path
+    limits are enforced). ``solution`` holds everything else, including the CVODES
+    re-flight. A failed solve keeps its last iterate's numbers and ``success=False``.
+    """
+
+    label: str
+    steering: str
+    success: bool
+    status: str
+    objective: float
+    final_mass: float
+    final_speed: float
+    final_time: float
+    final_altitude: float
+    final_flight_path_angle: float  # deg
+    losses: dict  # ideal, gravity, drag, steering, rotation, achieved, total_loss (m/s)
+    max_q: float
+    max_q_time: float
+    max_q_altitude: float
+    max_load_factor: float
+    max_load_factor_time: float
+    max_load_factor_altitude: float
+    max_axial_load_factor: float
+    pitchover_speed: float | None
+    pitchover_angle: float | None  # deg
+    solution: Solution = field(repr=False, compare=False)
+
+    @classmethod
+    def from_solution(cls, label, sol):
+        """The row of a solved (or failed) :class:`~ascent_opt.optimize.Solution`."""
+        t_q, q, h_q = _peak(sol, "dynamic_pressure")
+        t_n, n, h_n = _peak(sol, "load_factor")
+        _, n_axial, _ = _peak(sol, "load_factor_axial")
+        s = sol.summary()
+        return cls(label, sol.steering, bool(sol.success), sol.status, float(sol.objective),
+                   float(s["final_mass"]), float(s["final_speed"]), float(s["final_time"]),
+                   float(s["final_altitude"]), math.degrees(s["final_flight_path_angle"]),
+                   sol.losses.as_dict(), q, t_q, h_q, n, t_n, h_n, n_axial,
+                   sol.pitchover_speed, sol.pitchover_angle, sol)
+
+    def to_dict(self):
+        """Plain dict of every field but ``solution`` (JSON-ready apart from NaN)."""
+        return {k: (dict(v) if isinstance(v, dict) else v) for k, v in self.__dict__.items()
+                if k != "solution"}
+
+
+def _peak(sol, name):
+    """``(time, value, altitude)`` of the largest ``name`` over all collocation points."""
+    best = (math.nan, -math.inf, math.nan)
+    for ph in sol.phases:
+        v = ph.outputs[name]
+        if v.size == 0:
+            continue
+        k = int(np.argmax(v))
+        if v[k] > best[1]:
+            best = (float(ph.point_time[k]), float(v[k]), float(ph.outputs["altitude"][k]))
+    return best
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Candidates solved on the same problem, model and mesh; ``rows`` in table order."""
+
+    problem: Problem
+    method: object
+    rows: tuple
+
+    @property
+    def success(self):
+        """True only if every candidate converged."""
+        return all(r.success for r in self.rows)
+
+    def __getitem__(self, label):
+        """The row called ``label`` (``"free steering"``, ``"best gravity turn"``, ...)."""
+        for r in self.rows:
+            if r.label == label:
+                return r
+        raise KeyError(f"no candidate {label!r}; candidates: "
+                       + ", ".join(r.label for r in self.rows))
+
+    @property
+    def solutions(self):
+        """The :class:`~ascent_opt.optimize.Solution` of each row, in order."""
+        return tuple(r.solution for r in self.rows)
+
+    @property
+    def labels(self):
+        return tuple(r.label for r in self.rows)
+
+    def table(self):
+        """A side-by-side text table: one column per candidate, display units (kPa, km, deg).
+
+        A candidate whose solve failed is headed ``<label> FAILED`` and shows its last
+        iterate; its IPOPT status is printed under the table.
+        """
+        heads = [r.label if r.success else f"{r.label} FAILED" for r in self.rows]
+        lines = [(name, [fmt(r) for r in self.rows]) for name, fmt in _TABLE_LINES]
+        w0 = max(len(name) for name, _ in lines)
+        widths = [max(len(h), *(len(cells[i]) for _, cells in lines), 10)
+                  for i, h in enumerate(heads)]
+        out = [f"{self.problem.name}: {self.problem.objective}, {method_text(self.method)}",
+               " " * w0 + "".join(f"  {h:>{w}}" for h, w in zip(heads, widths, strict=True))]
+        for name, cells in lines:
+            out.append(f"{name:<{w0}}" + "".join(f"  {c:>{w}}"
+                                                 for c, w in zip(cells, widths, strict=True)))
+        for r in self.rows:
+            if not r.success:
+                out.append(f"{r.label}: IPOPT {r.status}")
+                out += [f"  {d}" for d in r.solution.diagnosis]
+        return "\n".join(out)
+
+    def to_dict(self):
+        """Plain dict: problem name, method, success, ``rows`` (SI), units and the problem."""
+        return {
+            "problem": self.problem.name,
+            "description": self.problem.description,
+            "objective_name": self.problem.objective,
+            "method": method_text(self.method),
+            "success": self.success,
+            "rows": [r.to_dict() for r in self.rows],
+            "units": ROW_UNITS,
+            "definition": to_dict(self.problem),
+        }
+
+
+def _num(x, fmt, scale=1.0):
+    if x is None or not math.isfinite(x):
+        return "-"
+    text = format(x * scale, fmt)
+    if text.lstrip("+-").strip("0.") == "":  # no "-0.000" for a value that rounds to zero
+        text = format(0.0, fmt)
+    return text
+
+
+_TABLE_LINES = (
+    ("converged", lambda r: "yes" if r.success else "NO"),
+    ("objective", lambda r: _num(r.objective, ".6g")),
+    ("final mass [kg]", lambda r: _num(r.final_mass, ".1f")),
+    ("final speed [m/s]", lambda r: _num(r.final_speed, ".1f")),
+    ("final time [s]", lambda r: _num(r.final_time, ".2f")),
+    ("final altitude [km]", lambda r: _num(r.final_altitude, ".3f", 1e-3)),
+    ("final flight-path angle [deg]", lambda r: _num(r.final_flight_path_angle, ".3f")),
+    ("ideal delta-V [m/s]", lambda r: _num(r.losses["ideal"], ".1f")),
+    ("gravity loss [m/s]", lambda r: _num(r.losses["gravity"], ".1f")),
+    ("drag loss [m/s]", lambda r: _num(r.losses["drag"], ".1f")),
+    ("steering loss [m/s]", lambda r: _num(r.losses["steering"], ".1f")),
+    ("Earth rotation [m/s]", lambda r: _num(r.losses["rotation"], "+.1f")),
+    ("total loss [m/s]", lambda r: _num(r.losses["total_loss"], ".1f")),
+    ("max q [kPa]", lambda r: _num(r.max_q, ".2f", 1e-3)),
+    ("  at time [s]", lambda r: _num(r.max_q_time, ".1f")),
+    ("  at altitude [km]", lambda r: _num(r.max_q_altitude, ".2f", 1e-3)),
+    ("max load factor [g0]", lambda r: _num(r.max_load_factor, ".3f")),
+    ("  at time [s]", lambda r: _num(r.max_load_factor_time, ".1f")),
+    ("  at altitude [km]", lambda r: _num(r.max_load_factor_altitude, ".2f", 1e-3)),
+    ("max axial load factor [g0]", lambda r: _num(r.max_axial_load_factor, ".3f")),
+    ("pitch-over speed [m/s]", lambda r: _num(r.pitchover_speed, ".2f")),
+    ("pitch-over angle [deg]", lambda r: _num(r.pitchover_angle, ".3f")),
+)
+
+#: Row names of :meth:`Comparison.table`, top to bottom.
+TABLE_ROWS = tuple(name for name, _ in _TABLE_LINES)
+
+
+def hand_picked_problem(problem: Problem, hand_picked) -> Problem:
+    """``problem`` with the pitch-over speed and kick angle pinned to the user's choice.
+
+    ``hand_picked`` is a :class:`~ascent_opt.problem.Guidance` (its ``pitchover_speed``
+    m/s and ``pitchover_angle`` deg are used) or a pair ``(speed m/s, angle deg)``.
+    """
+    if isinstance(hand_picked, Guidance):
+        v, d = hand_picked.pitchover_speed, hand_picked.pitchover_angle
+        guidance = hand_picked
+    else:
+        try:
+            v, d = (float(a) for a in hand_picked)
+        except (TypeError, ValueError):
+            raise ProblemError(
+                f"hand_picked = {hand_picked!r}: give a Guidance or a pair "
+                "(pitch-over speed m/s, pitch-over angle deg)") from None
+        guidance = Guidance(program="gravity_turn", pitchover_speed=v, pitchover_angle=d,
+                            throttle=problem.guidance.throttle)
+    if problem.initial.flight_path_angle < 90.0 - 1e-9:
+        raise ProblemError(
+            f"hand_picked: problem {problem.name!r} starts at flight-path angle "
+            f"{problem.initial.flight_path_angle:g} deg, not vertically, so it has no pitch-over "
+            "to pick; leave hand_picked out")
+    if v <= problem.initial.speed:
+        raise ProblemError(
+            f"hand_picked pitch-over speed = {v:g} m/s: must exceed the initial speed "
+            f"{problem.initial.speed:g} m/s")
+    return problem.replace(pitchover_speed_bounds=(v, v), pitchover_angle_bounds=(d, d),
+                           guidance=replace(guidance, program="gravity_turn"))
+
+
+def compare(problem: Problem, hand_picked=None, method=None, **solve_options) -> Comparison:
+    """Solve ``problem`` with free steering, as the best gravity turn and (optionally) as a
+    hand-picked gravity turn, all on the same model and mesh.
+
+    Parameters
+    ----------
+    problem : Problem
+        A flat-model problem (the optimizer's); its objective, limits and targets hold for
+        every candidate.
+    hand_picked : Guidance or (float, float), optional
+        The user's pitch-over: a Guidance (``pitchover_speed`` m/s, ``pitchover_angle``
+        deg) or a pair ``(speed, angle)``. Solved as a gravity turn with both pinned; only
+        the throttle is free.
+    method : transcription, optional
+        As for :func:`~ascent_opt.optimize.solve` (default: its default mesh).
+    **solve_options
+        Passed to every :func:`~ascent_opt.optimize.solve` call (``ipopt``, ``log_file``).
+
+    Returns
+    -------
+    Comparison
+        ``rows`` in the order free steering, best gravity turn, hand-picked;
+        ``success`` only if all converged.
+    """
+    pinned = hand_picked_problem(problem, hand_picked) if hand_picked is not None else None
+    rows = [
+        ComparisonRow.from_solution(FREE, solve(problem, method, "free", **solve_options)),
+        ComparisonRow.from_solution(BEST_GRAVITY_TURN,
+                                    solve(problem, method, "gravity_turn", **solve_options)),
+    ]
+    if pinned is not None:
+        rows.append(ComparisonRow.from_solution(
+            HAND_PICKED, solve(pinned, method, "gravity_turn", **solve_options)))
+    return Comparison(problem, method if method is not None else rows[0].solution.method,
+                      tuple(rows))
+
+
+def method_text(method):
+    """Readable transcription of a solve: ``HermiteSimpson(intervals=40)``, or one per
+    phase when the phases differ (a Solution holds one transcription per phase)."""
+    if isinstance(method, (tuple, list)):
+        if len(set(map(repr, method))) == 1:
+            return repr(method[0])
+        return "[" + ", ".join(repr(m) for m in method) + "]"
+    return repr(method)
+
+
+# ---------------------------------------------------------------- the lecture's vertical launch
+
+LECTURE_G0 = 9.807  # m/s^2, the lecture's g_o
+#: Stengel's drag-loss table, vertical launch, C_D S / m = 0.0002 m^2/kg, to 80 km (m/s).
+LECTURE_DRAG_LOSS = {2.0: 336.0, 3.0: 474.0, 4.0: 581.0}
+
+
+def vertical_launch(thrust_to_weight, drag_parameter=2e-4, stop_altitude=80e3, mass=100.0,
+                    drag_coefficient=0.2, burn_time=400.0) -> Problem:
+    """The lecture's vertical launch at constant thrust-to-weight ratio.
+
+    Flat earth, g = 9.807 m/s^2 constant, exponential atmosphere rho = 1.225 exp(-h / 9042 m),
+    start at rest, vertical flight to ``stop_altitude`` (m). The mass (``mass``, kg) is held
+    constant by a huge specific impulse (1e7 s), so T/W stays at ``thrust_to_weight``; the
+    reference area is ``drag_parameter * mass / drag_coefficient`` so that
+    C_D S / m = ``drag_parameter`` (m^2/kg). ``burn_time`` (s) sizes the (negligible)
+    propellant so the motor outlasts the climb.
+    """
+    tw = float(thrust_to_weight)
+    if not tw > 1.0:
+        raise ProblemError(f"thrust_to_weight = {tw:g}: must exceed 1 to leave the pad")
+    if not drag_parameter >= 0.0:
+        raise ProblemError(f"drag_parameter = {drag_parameter:g} m^2/kg: must be zero or positive")
+    isp = 1e7
+    thrust = tw * mass * LECTURE_G0
+    prop = burn_time * thrust / (isp * LECTURE_G0)
+    stage = Stage(dry_mass=mass - prop, propellant_mass=prop, thrust_vac=thrust, isp_vac=isp,
+                  reference_area=drag_parameter * mass / drag_coefficient,
+                  drag_coefficient=drag_coefficient, name="constant-mass motor")
+    return Problem(vehicle=Vehicle((stage,), name="lecture point mass"),
+                   name=f"vertical_launch_tw{tw:g}", model="flat", earth=Earth(g0=LECTURE_G0),
+                   atmosphere=Atmosphere("exponential"), guidance=Guidance(program="vertical"),
+                   steering="vertical", objective="maximize final_speed",
+                   stop_altitude=stop_altitude)
+
+
+def vertical_launch_losses(thrust_to_weight, drag_parameter=2e-4, stop_altitude=80e3
+                           ) -> LossBudget:
+    """Speed budget (m/s) of :func:`vertical_launch` flown by the simulator.
+
+    With the defaults, ``.drag`` is the lecture's drag-loss table: 333.1 / 471.1 / 577.0 m/s
+    for T/W = 2 / 3 / 4 (lecture: 336 / 474 / 581, read from a plot).
+    """
+    return simulate(vertical_launch(thrust_to_weight, drag_parameter, stop_altitude)).losses
+
+
+@dataclass(frozen=True)
+class LossSweep:
+    """Speed budgets of the vertical launch over a grid of T/W and C_D S / m.
+
+    ``drag``, ``gravity`` and ``total`` are arrays of shape
+    ``(len(drag_parameter), len(thrust_to_weight))`` in m/s.
+    """
+
+    thrust_to_weight: np.ndarray
+    drag_parameter: np.ndarray  # m^2/kg
+    stop_altitude: float  # m
+    drag: np.ndarray
+    gravity: np.ndarray
+
+    def __post_init__(self):
+        for a in (self.thrust_to_weight, self.drag_parameter, self.drag, self.gravity):
+            a.setflags(write=False)
+
+    @property
+    def total(self):
+        """Gravity plus drag loss (m/s); a vertical flight has no steering loss."""
+        return self.drag + self.gravity
+
+    def to_pandas(self):
+        """Long table: one row per (C_D S / m, T/W) with the losses (needs pandas)."""
+        import pandas as pd
+
+        k, t = np.meshgrid(self.drag_parameter, self.thrust_to_weight, indexing="ij")
+        return pd.DataFrame({"drag_parameter": k.ravel(), "thrust_to_weight": t.ravel(),
+                             "drag_loss": self.drag.ravel(), "gravity_loss": self.gravity.ravel(),
+                             "total_loss": self.total.ravel()})
+
+
+def loss_sweep(thrust_to_weight, drag_parameter=(2e-4,), stop_altitude=80e3) -> LossSweep:
+    """Fly :func:`vertical_launch` for every T/W and C_D S / m (m^2/kg) in the grid."""
+    tw = np.atleast_1d(np.asarray(thrust_to_weight, dtype=float))
+    kd = np.atleast_1d(np.asarray(drag_parameter, dtype=float))
+    drag = np.empty((kd.size, tw.size))
+    grav = np.empty_like(drag)
+    for i, k in enumerate(kd):
+        for j, n in enumerate(tw):
+            budget = vertical_launch_losses(n, k, stop_altitude)
+            drag[i, j], grav[i, j] = budget.drag, budget.gravity
+    return LossSweep(tw.copy(), kd.copy(), float(stop_altitude), drag, grav)
+
+
+__all__ = ["Comparison", "ComparisonRow", "compare", "hand_picked_problem", "vertical_launch",
+           "vertical_launch_losses", "loss_sweep", "LossSweep", "LECTURE_DRAG_LOSS",
+           "TABLE_ROWS", "FREE", "BEST_GRAVITY_TURN", "HAND_PICKED"]

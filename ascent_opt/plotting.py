@@ -1,0 +1,684 @@
+"""Plots of flights, optimal solutions and velocity-loss budgets (matplotlib).
+
+Every ``plot_x(obj, ..., ax=None, **style)`` draws on ``ax`` (a new
+:class:`matplotlib.figure.Figure` when None) and returns the Axes; the dashboards
+(:func:`dashboard`, :func:`plot_problem`) return the Figure. Nothing here touches
+pyplot: no global figure, no ``plt.show()``; save with ``fig.savefig(path)`` or let
+Jupyter display the returned Figure.
+
+Axis labels and units come from the model's signal tables
+(:mod:`ascent_opt.dynamics`: ``Model.states``, ``controls``, ``outputs``), shown in
+display units (deg for rad, kPa for Pa, km for altitude and range, g0 for load factors).
+
+A :class:`~ascent_opt.optimize.Solution` is drawn as its CVODES re-flight (line) with
+the collocation points as markers: the markers are what IPOPT saw, the line is what
+the vehicle would fly with the optimal controls.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib import rc_context
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.transforms import blended_transform_factory
+
+from .losses import LOSS_SERIES, LossBudget
+from .results import series_signals
+from .signals import Signal
+from .trajectory import Trajectory
+
+#: rc settings of every figure made here (applied while drawing, never globally).
+STYLE = {
+    "font.size": 9.5,
+    "axes.titlesize": 10.5,
+    "axes.labelsize": 9.5,
+    "legend.fontsize": 8.5,
+    "xtick.labelsize": 8.5,
+    "ytick.labelsize": 8.5,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "lines.linewidth": 1.6,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+}
+
+_EXTRA_SIGNALS = (Signal("time", "s", "time"), Signal("pitch", "rad", "pitch attitude"))
+_ALPHA_MIN_SPEED = 1.0  # m/s: below this air speed the angle of attack is not drawn
+_KM = {"h", "altitude", "range", "radius", "rx", "ry", "rz"}
+_LOAD = {"load_factor", "load_factor_axial"}
+_EVENT_TEXT = {"pitchover": "pitch-over", "burnout": "burn-out", "staging": "staging",
+               "stop_altitude": "stop altitude", "ground_impact": "impact"}
+
+
+# ---------------------------------------------------------------- signals and units
+
+
+def signals(kind="flat"):
+    """Every named series of a ``kind`` (flat or round) flight as ``{name: Signal}``.
+
+    The model's tables (:func:`ascent_opt.results.series_signals`: controls, states,
+    outputs, loss integrals) plus time and the pitch attitude.
+    """
+    table = series_signals(kind)
+    table.update({s.name: s for s in _EXTRA_SIGNALS})
+    return table
+
+
+def display_unit(name, unit, values=None):
+    """``(display unit, factor)``: SI value times factor is the plotted value."""
+    if unit == "rad":
+        return "deg", 180.0 / math.pi
+    if unit == "Pa":
+        return "kPa", 1e-3
+    if name in _KM:
+        return "km", 1e-3
+    if name in _LOAD:
+        return "g0", 1.0
+    if unit == "kg" and values is not None and np.nanmax(np.abs(values)) >= 1e4:
+        return "t", 1e-3
+    return unit, 1.0
+
+
+def axis_label(name, kind="flat", values=None):
+    """``"Label [unit]"`` of a series, from the signal table, in display units."""
+    sig = signals(kind).get(name, Signal(name, "", name.replace("_", " ")))
+    unit, _ = display_unit(name, sig.unit, values)
+    text = sig.label[:1].upper() + sig.label[1:]
+    return f"{text} [{unit}]" if unit and unit != "-" else text
+
+
+def _factor(name, kind, values=None):
+    sig = signals(kind).get(name)
+    return display_unit(name, sig.unit if sig else "", values)[1]
+
+
+# ---------------------------------------------------------------- what to draw
+
+
+@dataclass(frozen=True)
+class _Flight:
+    """One drawable item: a line (Trajectory) and optionally collocation markers."""
+
+    label: str
+    traj: object  # Trajectory or None
+    solution: object  # Solution or None
+    kind: str
+
+    @property
+    def problem(self):
+        if self.solution is not None:
+            return self.solution.problem
+        p = getattr(self.traj, "problem", None)
+        return p if hasattr(p, "limits") else None
+
+    def line(self, name):
+        """``(time, values)`` of the flown line, SI; None when not available."""
+        tr = self.traj
+        if tr is None:
+            return self.nodes(name, separate_phases=True)
+        if name == "pitch":
+            if self.kind != "flat":
+                return None
+            return tr.time, tr["flight_path_angle"] + tr["alpha"]
+        if name == "speed":
+            return tr.time, tr["speed"] if "speed" in tr.series else tr["V"]
+        if name not in tr.series:
+            return None
+        if name == "alpha":  # undefined at rest (on the pad): not drawn below 1 m/s
+            return tr.time, np.where(tr["air_speed"] < _ALPHA_MIN_SPEED, np.nan, tr[name])
+        return tr.time, tr[name]
+
+    def nodes(self, name, separate_phases=False):
+        """``(time, values)`` at the collocation points (controls at control nodes)."""
+        sol = self.solution
+        if sol is None:
+            return None
+        ts, vs = [], []
+        for ph in sol.phases:
+            got = _phase_series(ph, name, self.kind)
+            if got is None:
+                return None
+            ts.append(got[0])
+            vs.append(got[1])
+            if separate_phases:
+                ts.append([np.nan])
+                vs.append([np.nan])
+        return np.concatenate(ts), np.concatenate(vs)
+
+    def boundaries(self):
+        """``[(time, text)]`` of the events and phase starts, merged when simultaneous.
+
+        An event names its time; a phase start without an event is named by the phase
+        (``ignition`` after a coast)."""
+        events, starts = [], []
+        tr = self.traj
+        if tr is not None:
+            t0, t1 = float(tr.time[0]), float(tr.time[-1])
+            events = [(e.time, _EVENT_TEXT.get(e.name, e.name.replace("_", " ")))
+                      for e in tr.events]
+            changes = np.flatnonzero(np.diff(tr.phase) != 0) + 1
+            names = [tr.phase_names[int(tr.phase[k])] for k in changes]
+            prev = [tr.phase_names[int(tr.phase[k - 1])] for k in changes]
+            starts = [(float(tr.time[k]), _phase_text(n, p))
+                      for k, n, p in zip(changes, names, prev, strict=True)]
+        elif self.solution is not None:
+            phases = self.solution.phases
+            t0, t1 = float(phases[0].time[0]), float(phases[-1].time[-1])
+            starts = [(float(ph.time[0]), _phase_text(ph.name, before.name))
+                      for before, ph in zip(phases[:-1], phases[1:], strict=True)]
+        else:
+            return []
+        span = max(t1 - t0, 1e-9)
+
+        def inside(t):
+            return t0 + 1e-6 * span < t < t1 - 1e-6 * span
+
+        merged = []
+        for t, text in sorted(e for e in events if inside(e[0])):
+            if merged and t - merged[-1][0] < 0.01 * span:
+                if text not in merged[-1][1]:
+                    merged[-1] = (merged[-1][0], merged[-1][1] + " / " + text)
+            else:
+                merged.append((t, text))
+        for t, text in starts:
+            if inside(t) and all(abs(t - m[0]) >= 0.01 * span for m in merged):
+                merged.append((t, text))
+        return sorted(merged)
+
+
+def _phase_text(name, previous=""):
+    """Readable name of a phase start: ``gravity_turn_second stage`` -> ``gravity turn
+    (second stage)``; a burn after a coast is an ``ignition``."""
+    if previous.startswith("coast") and not name.startswith("coast"):
+        return "ignition"
+    for key in ("gravity_turn", "burn", "coast", "vertical_rise", "pitch_program", "pitch_over"):
+        if name.startswith(key):
+            rest = name[len(key):].strip("_ ")
+            return (key.replace("_", " ") + (f" ({rest})" if rest else "")).strip()
+    return name.replace("_", " ")
+
+
+def _phase_series(ph, name, kind):
+    if name == "pitch":
+        if kind != "flat":
+            return None
+        return ph.point_time, ph.outputs["flight_path_angle"] + ph.outputs["alpha"]
+    if name == "speed":
+        name = "speed" if "speed" in ph.outputs else "air_speed"
+    for t, src in ((ph.point_time, ph.outputs), (ph.point_time, ph.point_states),
+                   (ph.control_time, ph.controls)):
+        if name in src:
+            return t, np.asarray(src[name])
+    return None
+
+
+def _flights(items, labels):
+    """Normalize Trajectory / Solution / Comparison arguments into ``_Flight`` objects."""
+    from .compare import Comparison, method_text
+    from .optimize import Solution
+
+    expanded = []
+    for item in items:
+        if isinstance(item, Comparison):
+            expanded += [(r.solution, r.label) for r in item.rows]
+        elif isinstance(item, (list, tuple)):
+            expanded += [(i, None) for i in item]
+        else:
+            expanded.append((item, None))
+    if labels is not None and len(labels) != len(expanded):
+        raise ValueError(f"labels: got {len(labels)} labels for {len(expanded)} items")
+    out = []
+    for i, (item, own) in enumerate(expanded):
+        label = labels[i] if labels is not None else own
+        if isinstance(item, Solution):
+            label = label or f"{item.steering.replace('_', ' ')} ({method_text(item.method)})"
+            kind = item.problem.model
+            out.append(_Flight(label, item.resimulation, item, kind))
+        elif isinstance(item, Trajectory):
+            out.append(_Flight(label or f"flight {i + 1}", item, None, item.model))
+        else:
+            raise TypeError(f"cannot plot {type(item).__name__}: give Trajectory, Solution or "
+                            "Comparison objects")
+    return out
+
+
+def _new_axes(ax, figsize=(6.4, 4.0)):
+    if ax is not None:
+        return ax
+    fig = Figure(figsize=figsize, layout="constrained")
+    return fig.add_subplot()
+
+
+def _color(i):
+    return f"C{i % 10}"
+
+
+def _draw(ax, fl, name, color, label=None, factor=None, nodes=True, **style):
+    """Line of ``fl``'s series ``name`` and its collocation markers; returns the line."""
+    got = fl.line(name)
+    if got is None:
+        return None
+    t, v = got
+    f = factor if factor is not None else _factor(name, fl.kind, v)
+    kw = {"color": color, "label": label, **style}
+    (line,) = ax.plot(t, np.asarray(v) * f, **kw)
+    if nodes and fl.solution is not None and fl.traj is not None:
+        pts = fl.nodes(name)
+        if pts is not None:
+            ax.plot(pts[0], pts[1] * f, "o", color=color, ms=2.6, mfc="white", mew=0.8,
+                    alpha=0.9, zorder=line.get_zorder() + 0.1)
+    return line
+
+
+def _mark_boundaries(ax, fl, color):
+    for t, _ in fl.boundaries():
+        ax.axvline(t, color=color, ls=":", lw=0.9, alpha=0.7, zorder=0.5)
+
+
+def _annotate_boundaries(ax, flights):
+    """Name the events and phase starts of all flights once, along the top of ``ax``.
+
+    Names closer than 3 % of the time axis share one label (rotated text needs room).
+    """
+    trans = blended_transform_factory(ax.transData, ax.transAxes)
+    t_end = max(float(np.nanmax(fl.line("m")[0])) for fl in flights)
+    marks = sorted({(round(t, 6), text) for fl in flights for t, text in fl.boundaries()})
+    groups = []
+    for t, text in marks:
+        if groups and t - groups[-1][0] < 0.03 * t_end:
+            if text not in groups[-1][1]:
+                groups[-1][1].append(text)
+        else:
+            groups.append((t, [text]))
+    for t, texts in groups:
+        ax.text(t, 0.97, " / ".join(texts) + " ", transform=trans, rotation=90, va="top",
+                ha="right", fontsize=7.5, color="0.3", clip_on=True)
+
+
+def _limit(ax, value, factor, text, color="C3"):
+    """A horizontal limit line labelled in place, at its left end (early in an ascent q and
+    the load factor are low, so the label rarely meets the data)."""
+    if value is None or not math.isfinite(value):
+        return None
+    line = ax.axhline(value * factor, color=color, ls="--", lw=1.1, zorder=0.8)
+    ax.annotate(text, xy=(0.0, value * factor), xycoords=("axes fraction", "data"),
+                xytext=(4, 3), textcoords="offset points", ha="left", va="bottom",
+                fontsize=8, color=color)
+    return line
+
+
+# ---------------------------------------------------------------- dashboard
+
+
+def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsize=None):
+    """A report figure of one or more flights: eight panels (nine with ``losses``).
+
+    Parameters
+    ----------
+    *items : Trajectory, Solution or Comparison
+        Overlaid in colours C0, C1, ... A Solution is its re-flown line plus the
+        collocation points as markers; a Comparison contributes every candidate.
+    labels : sequence of str, optional
+        Legend text per item (default: the steering mode of a Solution, ``flight i``).
+    limits : Limits, optional
+        Path limits to draw (default: those of the first item that has a problem).
+    losses : bool
+        Add a velocity-loss bar chart (:func:`plot_losses`) as a last, full-width row.
+    title : str, optional
+        Figure title (default: the problem name, when known).
+
+    Panels: altitude vs downrange distance; speed; flight-path angle gamma and pitch
+    attitude theta = gamma + alpha; angle of attack; dynamic pressure q with q_max;
+    load factor (total, and axial when limited) with its limits; mass; throttle. The
+    time panels mark events and phase starts with dotted lines.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    flights = _flights(items, labels)
+    if not flights:
+        raise ValueError("dashboard: give at least one Trajectory or Solution")
+    problem = next((fl.problem for fl in flights if fl.problem is not None), None)
+    limits = limits if limits is not None else (problem.limits if problem else None)
+    kind = flights[0].kind
+    nrows = 5 if losses else 4
+    with rc_context(STYLE):
+        fig = Figure(figsize=figsize or (11.0, 13.0 if losses else 11.0), layout="constrained")
+        gs = fig.add_gridspec(nrows, 2, height_ratios=[1.0] * 4 + ([1.1] if losses else []))
+        ax_path = fig.add_subplot(gs[0, 0])
+        ax_speed = fig.add_subplot(gs[0, 1])
+        time_axes = [ax_speed] + [fig.add_subplot(gs[r, c], sharex=ax_speed)
+                                  for r, c in ((1, 0), (1, 1), (2, 0), (2, 1), (3, 0), (3, 1))]
+        _, ax_gamma, ax_alpha, ax_q, ax_n, ax_m, ax_eta = time_axes
+        t_end = 0.0
+        for i, fl in enumerate(flights):
+            c = _color(i)
+            _path(ax_path, fl, c, label=fl.label)
+            _draw(ax_speed, fl, "speed", c)
+            _draw(ax_gamma, fl, "flight_path_angle", c)
+            _draw(ax_gamma, fl, "pitch", c, ls="--", lw=1.1, nodes=False)
+            _draw(ax_alpha, fl, "alpha", c)
+            _draw(ax_q, fl, "dynamic_pressure", c)
+            _draw(ax_n, fl, "load_factor", c)
+            if limits is not None and math.isfinite(limits.max_axial_load_factor):
+                _draw(ax_n, fl, "load_factor_axial", c, ls="--", lw=1.1, nodes=False)
+            _draw(ax_m, fl, "m", c, factor=_mass_factor(flights))
+            _draw(ax_eta, fl, "throttle", c)
+            for ax in time_axes:
+                _mark_boundaries(ax, fl, c)
+            t = fl.line("m")[0]
+            t_end = max(t_end, float(np.nanmax(t)))
+
+        _annotate_boundaries(ax_speed, flights)
+        ax_path.set_title("Trajectory" if ax_path.get_xlabel().startswith("Downrange")
+                          else "Altitude")
+        ax_speed.set_title("Speed")
+        ax_alpha.set_title("Angle of attack")
+        ax_q.set_title("Dynamic pressure")
+        ax_m.set_title("Mass")
+        ax_eta.set_title("Throttle")
+        ax_speed.set_ylabel(axis_label("speed" if kind == "round" else "V", kind))
+        ax_gamma.set_ylabel("Angle [deg]")
+        ax_alpha.set_ylabel(axis_label("alpha", kind))
+        ax_q.set_ylabel(axis_label("dynamic_pressure", kind))
+        ax_n.set_ylabel("Load factor [g0]")
+        mass_unit = "t" if _mass_factor(flights) == 1e-3 else "kg"
+        ax_m.set_ylabel(f"{signals(kind)['m'].label.capitalize()} [{mass_unit}]")
+        ax_eta.set_ylabel(axis_label("throttle", kind))
+        ax_eta.set_ylim(-0.05, 1.08)
+        for ax in (ax_m, ax_eta):
+            ax.set_xlabel(axis_label("time", kind))
+        ax_speed.set_xlim(0.0, t_end * 1.01 if t_end > 0 else 1.0)
+        ax_q.set_ylim(bottom=0.0)
+        ax_n.set_ylim(bottom=0.0)
+        ax_m.set_ylim(bottom=0.0)
+        lo, hi = ax_alpha.get_ylim()  # a gravity turn's alpha = 0: show +-1 deg, not +-0.05
+        ax_alpha.set_ylim(min(lo, -1.0), max(hi, 1.0))
+
+        if kind == "flat":
+            ax_gamma.set_title("Flight-path angle γ (solid) and pitch θ = γ + α (dashed)")
+        else:
+            ax_gamma.set_title("Flight-path angle γ (air-relative)")
+        axial = limits is not None and math.isfinite(limits.max_axial_load_factor)
+        ax_n.set_title("Load factor (solid: total, dashed: axial)" if axial else "Load factor")
+        if limits is not None:
+            _limit(ax_q, limits.max_dynamic_pressure, 1e-3,
+                   f"q_max = {limits.max_dynamic_pressure / 1e3:g} kPa")
+            _limit(ax_n, limits.max_load_factor, 1.0, f"n_max = {limits.max_load_factor:g} g0")
+            _limit(ax_n, limits.max_axial_load_factor, 1.0,
+                   f"axial n_max = {limits.max_axial_load_factor:g} g0", color="C1")
+        for ax in (ax_q, ax_n):  # keep the limit lines and their labels inside
+            tops = [ax.get_ylim()[1]] + [max(line.get_ydata()) for line in ax.get_lines()
+                                         if line.get_linestyle() == "--"
+                                         and len(line.get_xdata()) == 2]
+            ax.set_ylim(0.0, 1.1 * max(tops))
+
+        handles = [Line2D([], [], color=_color(i), label=fl.label) for i, fl in enumerate(flights)]
+        if any(fl.solution is not None and fl.traj is not None for fl in flights):
+            handles += [Line2D([], [], color="0.3", label="re-flown by CVODES"),
+                        Line2D([], [], color="0.3", ls="", marker="o", ms=3.5, mfc="white",
+                               label="collocation points")]
+        handles.append(Line2D([], [], color="0.3", ls=":", lw=0.9,
+                              label="events / phase starts"))
+        fig.legend(handles=handles, loc="outside lower center",
+                   ncols=len(handles) if len(handles) <= 6 else math.ceil(len(handles) / 2),
+                   frameon=False)
+        if losses:
+            plot_losses(*[fl.solution if fl.solution is not None else fl.traj
+                          for fl in flights], labels=[fl.label for fl in flights],
+                        ax=fig.add_subplot(gs[4, :]))
+        text = title if title is not None else (problem.name if problem is not None else None)
+        if text:
+            fig.suptitle(text, fontsize=12, fontweight="bold")
+    return fig
+
+
+def _mass_factor(flights):
+    peak = max(float(np.nanmax(fl.line("m")[1])) for fl in flights)
+    return 1e-3 if peak >= 1e4 else 1.0
+
+
+def _path(ax, fl, color, label=None):
+    """Altitude against downrange distance (flat), else against time."""
+    got_r = fl.line("range")
+    got_h = fl.line("altitude")
+    if got_r is not None and got_h is not None:
+        ax.plot(got_r[1] * 1e-3, got_h[1] * 1e-3, color=color, label=label)
+        if fl.solution is not None and fl.traj is not None:
+            r, h = fl.nodes("range"), fl.nodes("altitude")
+            if r is not None and h is not None:
+                ax.plot(r[1] * 1e-3, h[1] * 1e-3, "o", color=color, ms=2.6, mfc="white",
+                        mew=0.8, alpha=0.9)
+        ax.set_xlabel(axis_label("range", fl.kind))
+    else:
+        _draw(ax, fl, "altitude", color, label=label)
+        ax.set_xlabel(axis_label("time", fl.kind))
+    ax.set_ylabel(axis_label("altitude", fl.kind))
+    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+    ax.set_xlim(left=min(0.0, ax.get_xlim()[0]))
+
+
+# ---------------------------------------------------------------- loss budget
+
+
+def _budget(item):
+    if isinstance(item, LossBudget):
+        return item
+    budget = getattr(item, "losses", None)
+    if isinstance(budget, LossBudget):
+        return budget
+    if isinstance(budget, dict):  # a ComparisonRow
+        return LossBudget(**{k: budget[k] for k in ("ideal", "gravity", "drag", "steering",
+                                                    "rotation", "achieved")})
+    raise TypeError(f"no loss budget in {type(item).__name__}")
+
+
+def plot_losses(*items, labels=None, ax=None, **style):
+    """Grouped bars of the velocity-loss budget: gravity, drag, steering and total (m/s).
+
+    ``items`` are Trajectory, Solution, LossBudget objects or a Comparison; each bar is
+    labelled with its value and the legend gives each item's ideal delta-V.
+    """
+    from .compare import Comparison
+
+    flat_items, own = [], []
+    for item in items:
+        if isinstance(item, Comparison):
+            flat_items += list(item.rows)
+            own += [r.label for r in item.rows]
+        else:
+            flat_items.append(item)
+            own.append(None)
+    if labels is not None and len(labels) != len(flat_items):
+        raise ValueError(f"labels: got {len(labels)} labels for {len(flat_items)} items")
+    budgets = [_budget(i) for i in flat_items]
+    names = [labels[k] if labels is not None else (own[k] or f"flight {k + 1}")
+             for k in range(len(flat_items))]
+    groups = ("gravity", "drag", "steering", "total loss")
+    with rc_context(STYLE):
+        ax = _new_axes(ax, (7.0, 4.2))
+        n = len(budgets)
+        width = 0.8 / max(n, 1)
+        x = np.arange(len(groups))
+        for k, (b, name) in enumerate(zip(budgets, names, strict=True)):
+            values = [b.gravity, b.drag, b.steering, b.total_loss]
+            kw = {"color": _color(k), **style}
+            bars = ax.bar(x - 0.4 + width * (k + 0.5), values, width * 0.92,
+                          label=f"{name} (ideal ΔV {b.ideal:.0f} m/s)", **kw)
+            ax.bar_label(bars, fmt="%.0f", padding=2, fontsize=8)
+        ax.set_xticks(x, [g.capitalize() if g != "total loss" else "Total" for g in groups])
+        ax.set_ylabel("Velocity loss [m/s]")
+        ax.set_title("Velocity-loss budget")
+        ax.grid(axis="x", visible=False)
+        top = max((max(b.gravity, b.drag, b.steering, b.total_loss) for b in budgets),
+                  default=1.0)
+        ax.set_ylim(0.0, 1.3 * top if top > 0 else 1.0)
+        ax.legend(loc="upper center", ncols=min(n, 2))
+    return ax
+
+
+# ---------------------------------------------------------------- the lecture's plots
+
+
+def _history(items, labels, ax, name, title, ylabel=None, **style):
+    flights = _flights(items, labels)
+    with rc_context(STYLE):
+        ax = _new_axes(ax)
+        for i, fl in enumerate(flights):
+            _draw(ax, fl, name, style.pop("color", None) or _color(i), label=fl.label, **style)
+            _mark_boundaries(ax, fl, _color(i))
+        if flights:
+            _annotate_boundaries(ax, flights)
+        kind = flights[0].kind if flights else "flat"
+        ax.set_xlabel(axis_label("time", kind))
+        ax.set_ylabel(ylabel or axis_label(name, kind))
+        ax.set_title(title)
+        ax.set_xlim(left=0.0)
+        if flights:
+            ax.legend()
+    return ax
+
+
+def plot_velocity_history(*items, labels=None, ax=None, ideal=False, **style):
+    """Speed against time (lecture: "Effects of gravity and drag on the velocity vector").
+
+    ``ideal=True`` adds, dashed, the speed the rocket alone would give: initial speed plus
+    the cumulative ideal delta-V int T/m dt (the lecture's red line, "velocity due to
+    rocket alone"); the gap to the solid line is the accumulated gravity, drag and steering
+    loss.
+    """
+    ax = _history(items, labels, ax, "speed", "Speed", axis_label("V"), **style)
+    if ideal:
+        with rc_context(STYLE):
+            for i, fl in enumerate(_flights(items, labels)):
+                got = fl.line(LOSS_SERIES[0])
+                if got is None:
+                    continue
+                v0 = fl.line("speed")[1][0]
+                ax.plot(got[0], v0 + got[1], color=_color(i), ls="--", lw=1.1,
+                        label=f"{fl.label}: rocket alone")
+            ax.legend()
+    return ax
+
+
+def plot_flight_path_angle_history(*items, labels=None, ax=None, **style):
+    """Flight-path angle gamma (deg) against time: the gravity turn's "strong curvature of
+    the flight path" (lecture slide "Effects of gravity and drag on the velocity vector")."""
+    return _history(items, labels, ax, "flight_path_angle", "Flight-path angle", **style)
+
+
+def plot_drag_loss_vs_thrust_to_weight(tw_values, drag_parameter=2e-4, stop_altitude=80e3,
+                                       ax=None, gravity=True, reference=True, **style):
+    """Vertical-launch drag loss (and gravity loss) against thrust-to-weight ratio.
+
+    Each point is a simulated vertical launch (:func:`ascent_opt.compare.vertical_launch`:
+    flat earth, constant mass and T/W, exponential atmosphere, to ``stop_altitude``).
+
+    Parameters
+    ----------
+    tw_values : sequence of float or LossSweep
+        T/W values to fly, or an already computed :func:`ascent_opt.compare.loss_sweep`.
+    drag_parameter : float or sequence of float
+        C_D S / m (m^2/kg); one curve per value.
+    gravity : bool
+        Also draw the gravity loss (dashed): higher T/W trades gravity loss for drag loss.
+    reference : bool
+        Mark Stengel's table (336 / 474 / 581 m/s at T/W 2 / 3 / 4, C_D S / m = 0.0002,
+        80 km) when it applies.
+    """
+    from .compare import LECTURE_DRAG_LOSS, LossSweep, loss_sweep
+
+    sweep = tw_values if isinstance(tw_values, LossSweep) else loss_sweep(
+        tw_values, np.atleast_1d(drag_parameter), stop_altitude)
+    several = sweep.drag_parameter.size > 1
+    with rc_context(STYLE):
+        ax = _new_axes(ax, (8.6, 4.4) if several else (6.4, 4.0))
+        tw = sweep.thrust_to_weight
+        handles = []
+        for i, k in enumerate(sweep.drag_parameter):
+            c = _color(i)
+            (h,) = ax.plot(tw, sweep.drag[i], "o-", color=c, ms=4,
+                           label=f"C_D S/m = {k:g} m²/kg" if several else "drag loss", **style)
+            handles.append(h)
+            if gravity:
+                (g,) = ax.plot(tw, sweep.gravity[i], "s--", color=c, ms=3.5, lw=1.1, alpha=0.8,
+                               label="gravity loss")
+                if not several:
+                    handles.append(g)
+        if several:
+            handles += [Line2D([], [], color="0.3", marker="o", ms=4, label="drag loss")]
+            if gravity:
+                handles.append(Line2D([], [], color="0.3", marker="s", ms=3.5, ls="--",
+                                      lw=1.1, label="gravity loss"))
+        if reference and np.any(np.isclose(sweep.drag_parameter, 2e-4)) and math.isclose(
+                sweep.stop_altitude, 80e3):
+            ref_tw, ref_loss = zip(*sorted(LECTURE_DRAG_LOSS.items()), strict=True)
+            (r,) = ax.plot(ref_tw, ref_loss, "kx", ms=8, mew=1.8, ls="",
+                           label="Stengel MAE 342 (drag loss,\nC_D S/m = 0.0002 m²/kg)")
+            handles.append(r)
+        ax.set_xlabel("Thrust-to-weight ratio T/W [-]")
+        ax.set_ylabel("Velocity loss [m/s]")
+        suffix = "" if several else f", C_D S/m = {sweep.drag_parameter[0]:g} m²/kg"
+        ax.set_title(f"Vertical launch to {sweep.stop_altitude / 1e3:g} km, constant T/W{suffix}")
+        ax.set_ylim(bottom=0.0)
+        if several:
+            ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        else:
+            ax.legend(handles=handles, loc="best")
+    return ax
+
+
+# ---------------------------------------------------------------- the problem's inputs
+
+
+def plot_problem(problem):
+    """The inputs of ``problem`` as a Figure: C_D(Mach) and thrust(altitude) per stage,
+    air density and speed of sound against altitude (the models the flight will use)."""
+    from .aero import drag_coefficient_model
+    from .propulsion import thrust
+
+    h = np.linspace(0.0, 100e3, 401)
+    with rc_context(STYLE):
+        fig = Figure(figsize=(11.0, 7.5), layout="constrained")
+        (ax_cd, ax_t), (ax_rho, ax_a) = fig.subplots(2, 2)
+        mach = np.linspace(0.0, 6.0, 601)
+        for k, stage in enumerate(problem.vehicle.stages):
+            c = _color(k)
+            cd_of = drag_coefficient_model(stage.drag_coefficient)
+            cd = np.array([float(cd_of(m)) for m in mach])
+            ax_cd.plot(mach, cd, color=c, label=stage.name, lw=1.6 + 1.2 * (k == 0))
+            if not np.isscalar(stage.drag_coefficient):
+                tab = np.asarray(stage.drag_coefficient, float)
+                ax_cd.plot(tab[:, 0], tab[:, 1], "o", color=c, ms=5, mfc="white",
+                           label=f"{stage.name}: table")
+            negative = mach[cd < 0]
+            if negative.size:
+                ax_cd.text(0.98, 0.04 + 0.08 * k, f"{stage.name}: C_D < 0 for Mach "
+                           f"{negative[0]:.2f}-{negative[-1]:.2f}", transform=ax_cd.transAxes,
+                           ha="right", color="C3", fontweight="bold")
+            p_amb = np.asarray(problem.atmosphere.pressure(h), float).ravel()
+            ax_t.plot(h * 1e-3, np.asarray(thrust(1.0, stage.thrust_vac, stage.exit_area, p_amb),
+                                           float).ravel() * 1e-3, color=c, label=stage.name)
+        ax_cd.axhline(0.0, color="0.3", lw=0.8)
+        ax_rho.semilogy(h * 1e-3, np.asarray(problem.atmosphere.density(h), float).ravel())
+        ax_a.plot(h * 1e-3, np.asarray(problem.atmosphere.speed_of_sound(h), float).ravel())
+        ax_cd.set(title="Drag coefficient (as the model evaluates it)", xlabel=axis_label("mach"),
+                  ylabel="C_D [-]")
+        ax_t.set(title="Full-throttle thrust", xlabel="Altitude [km]",
+                 ylabel=axis_label("thrust").replace("[N]", "[kN]"))
+        ax_rho.set(title=f"Atmosphere ({problem.atmosphere.model})", xlabel="Altitude [km]",
+                   ylabel=axis_label("density"))
+        ax_a.set(title="Speed of sound", xlabel="Altitude [km]", ylabel="Speed of sound [m/s]")
+        ax_t.set_ylim(bottom=0.0)
+        for ax in (ax_cd, ax_t):
+            ax.legend(loc="upper right")
+        fig.suptitle(f"{problem.name}: model inputs", fontsize=12, fontweight="bold")
+    return fig
+
+
+__all__ = ["dashboard", "plot_losses", "plot_velocity_history",
+           "plot_flight_path_angle_history", "plot_drag_loss_vs_thrust_to_weight",
+           "plot_problem", "axis_label", "signals", "display_unit", "STYLE"]

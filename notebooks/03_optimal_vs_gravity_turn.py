@@ -1,0 +1,82 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 03 · The optimal ascent against the gravity turn
+#
+# `ascent200` (bundled): a single-stage vehicle, 120 t at lift-off, T/W 1.6, flies to 200 km
+# with γ = 0 and **maximizes its final speed** under two limits: dynamic pressure
+# q ≤ 40 kPa and axial load factor ≤ 5 g₀ (the throttle may go down to 30 %).
+#
+# `ascent_opt.compare` solves it three ways on the same model and the same mesh:
+#
+# * **free steering**: the thrust angle α is a control at every node;
+# * **best gravity turn**: α = 0 after the kick; IPOPT picks the pitch-over speed, the kick
+#   angle and the throttle;
+# * **hand-picked**: the same gravity turn with our own pitch-over (300 m/s, 10°); only the
+#   throttle is left to meet the target.
+#
+# Each is a restriction of the one before, so the final speed can only go down the list.
+
+# %%
+# %matplotlib inline
+from ascent_opt import Guidance, HermiteSimpson, load_problem
+from ascent_opt.compare import BEST_GRAVITY_TURN, FREE, HAND_PICKED, compare
+from ascent_opt.plotting import dashboard, plot_losses
+
+problem = load_problem("ascent200")
+problem.limits
+
+# %%
+result = compare(problem, hand_picked=Guidance(pitchover_speed=300.0, pitchover_angle=10.0),
+                 method=HermiteSimpson(40))
+print(result.table())
+
+# %% [markdown]
+# The table reads down the velocity budget: all three burn the same propellant (same ideal
+# ΔV), so the final speeds differ only by their losses. Free steering turns over at once and
+# flies a flatter path (less gravity loss), pays for it with steering loss (thrust off the
+# velocity) and a little more drag, and rides the q limit. A gravity turn cannot shape its
+# path after the kick: to end level at 200 km it must climb vertically to about 300 m/s (the
+# upper end of `pitchover_speed_bounds`) and spends its climb near the vertical, where every
+# second costs g sin γ ≈ g.
+
+# %%
+dashboard(result, losses=True, title="ascent200: free steering vs gravity turns")
+
+# %% [markdown]
+# Lines: each optimum re-flown open loop by CVODES; markers: the collocation points IPOPT
+# saw. The free-steering line sits on q = 40 kPa near t ≈ 60 s: the dynamic-pressure limit is
+# active. All three throttle down to the 30 % floor once the air thins; the load factor then
+# grows as the tank empties, to 4.8 g₀ at burn-out, under the 5 g₀ axial limit.
+
+# %%
+ax = plot_losses(result)
+ax.figure
+
+# %% [markdown]
+# ## Headline numbers
+#
+# The peer tools agree on V(t_f) ≈ 5102.4 m/s at t_f ≈ 285.5 s for the free-steering optimum
+# (fine mesh); 40 Hermite-Simpson intervals land within a few m/s.
+
+# %%
+free, best, hand = result[FREE], result[BEST_GRAVITY_TURN], result[HAND_PICKED]
+assert result.success
+assert free.losses["total_loss"] < best.losses["total_loss"] < hand.losses["total_loss"]
+assert free.final_speed > best.final_speed > hand.final_speed
+assert abs(free.final_speed - 5102.4) < 5.0
+assert free.max_q <= problem.limits.max_dynamic_pressure * (1 + 1e-6)
+assert free.max_axial_load_factor <= problem.limits.max_axial_load_factor * (1 + 1e-6)
+print(f"free steering {free.final_speed:.1f} m/s, best gravity turn {best.final_speed:.1f} m/s "
+      f"(pitch-over {best.pitchover_speed:.0f} m/s, {best.pitchover_angle:.2f} deg), "
+      f"hand-picked {hand.final_speed:.1f} m/s")

@@ -1,0 +1,233 @@
+"""compare(): free steering vs the best gravity turn vs a hand-picked one, and the lecture's
+vertical-launch sweep. ascent200 on Hermite-Simpson with 40 intervals per phase.
+
+Each candidate is a restriction of the one before (a gravity turn is a free-steering
+trajectory with alpha = 0; a hand-picked gravity turn is a gravity turn with the pitch-over
+pinned), so the objective (maximize final speed) can only get worse down the list and,
+with the same propellant burnt, the total loss can only grow.
+"""
+
+import dataclasses
+import json
+import math
+import re
+
+import pytest
+
+from ascent_opt import Guidance, HermiteSimpson, ProblemError, load_problem, solve
+from ascent_opt.cli import main
+from ascent_opt.compare import (
+    BEST_GRAVITY_TURN,
+    FREE,
+    HAND_PICKED,
+    LECTURE_DRAG_LOSS,
+    TABLE_ROWS,
+    Comparison,
+    ComparisonRow,
+    compare,
+    hand_picked_problem,
+    loss_sweep,
+    vertical_launch,
+    vertical_launch_losses,
+)
+
+MESH = HermiteSimpson(40)
+HAND = (300.0, 10.0)  # m/s, deg: feasible (the best gravity turn pitches over at 300 m/s, 11.4 deg)
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return load_problem("ascent200")
+
+
+@pytest.fixture(scope="module")
+def result(problem):
+    return compare(problem, hand_picked=HAND, method=MESH)
+
+
+def test_candidates_rank_as_restrictions(result, problem):
+    assert isinstance(result, Comparison)
+    assert result.labels == (FREE, BEST_GRAVITY_TURN, HAND_PICKED)
+    assert result.success
+    free, best, hand = result.rows
+    assert free.steering == "free" and best.steering == "gravity_turn"
+    # losses: free < best gravity turn < hand-picked (the published peer values: ~1684,
+    # ~1984, ~2031 m/s at this mesh)
+    assert free.losses["total_loss"] < best.losses["total_loss"] < hand.losses["total_loss"]
+    assert best.losses["total_loss"] - free.losses["total_loss"] > 200.0
+    assert hand.losses["total_loss"] - best.losses["total_loss"] > 10.0
+    assert free.final_speed > best.final_speed > hand.final_speed
+    # ascent200 peer reference (fine mesh): V(tf) ~ 5102.4 m/s, tf ~ 285.5 s
+    assert free.final_speed == pytest.approx(5102.4, abs=5.0)
+    assert free.final_time == pytest.approx(285.5, abs=5.0)
+    for r in result.rows:
+        # same propellant, same model: the same ideal delta-V, closed budgets
+        assert r.losses["ideal"] == pytest.approx(free.losses["ideal"], rel=1e-4)
+        assert r.losses["ideal"] - r.losses["total_loss"] == pytest.approx(
+            r.final_speed - problem.initial.speed, abs=1e-3)
+        assert r.objective == pytest.approx(r.final_speed, rel=1e-12)
+        assert r.final_altitude == pytest.approx(200e3, abs=1e-3)
+        assert r.final_flight_path_angle == pytest.approx(0.0, abs=1e-6)
+        # limits hold at the collocation points: q <= 40 kPa, axial n <= 5
+        assert r.max_q <= 40e3 * (1 + 1e-6)
+        assert r.max_axial_load_factor <= 5.0 * (1 + 1e-6)
+        assert 0.0 < r.max_q_time < r.final_time and 5e3 < r.max_q_altitude < 30e3
+        assert r.losses["rotation"] == 0.0  # flat Earth
+    assert free.max_q == pytest.approx(40e3, rel=1e-5)  # the q limit is active
+    assert free.pitchover_angle is None and free.losses["steering"] > 10.0
+    assert best.losses["steering"] == 0.0 and hand.losses["steering"] == 0.0
+    assert 250.0 < best.pitchover_speed <= 300.0 + 1e-6  # at or near its upper bound
+    assert 5.0 < best.pitchover_angle < 20.0
+    assert (hand.pitchover_speed, hand.pitchover_angle) == pytest.approx(HAND, abs=1e-6)
+
+
+def test_rows_are_immutable_and_named(result):
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.rows = ()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.rows[0].final_speed = 0.0
+    assert result[HAND_PICKED] is result.rows[2]
+    with pytest.raises(KeyError, match="candidates: free steering, best gravity turn"):
+        result["nope"]
+
+
+def test_table_has_one_column_per_candidate(result):
+    text = result.table()
+    lines = text.splitlines()
+    assert lines[0] == "ascent200: maximize final_speed, HermiteSimpson(intervals=40)"
+    assert re.split(r"\s{2,}", lines[1].strip()) == [FREE, BEST_GRAVITY_TURN, HAND_PICKED]
+    names = [line[: len(max(TABLE_ROWS, key=len))].rstrip() for line in lines[2:]]
+    assert names == list(TABLE_ROWS)
+    for name in ("final mass [kg]", "final speed [m/s]", "final time [s]", "ideal delta-V [m/s]",
+                 "gravity loss [m/s]", "drag loss [m/s]", "steering loss [m/s]",
+                 "Earth rotation [m/s]", "total loss [m/s]", "max q [kPa]",
+                 "max load factor [g0]", "pitch-over speed [m/s]", "pitch-over angle [deg]"):
+        assert name in TABLE_ROWS
+
+    def cells(name):
+        line = next(ln for ln in lines if ln.startswith(name + " "))
+        return line[len(name):].split()
+
+    total = [float(c) for c in cells("total loss [m/s]")]
+    assert total == pytest.approx([r.losses["total_loss"] for r in result.rows], abs=0.06)
+    q = [float(c) for c in cells("max q [kPa]")]
+    assert q == pytest.approx([r.max_q / 1e3 for r in result.rows], abs=0.006)
+    assert cells("pitch-over angle [deg]")[0] == "-"  # free steering has no kick
+    assert cells("converged") == ["yes", "yes", "yes"]
+    assert "-0.0" not in text
+
+
+def test_to_dict_is_strict_json(result, problem):
+    doc = json.loads(json.dumps(result.to_dict(), allow_nan=False))
+    assert doc["problem"] == "ascent200" and doc["success"] is True
+    assert [r["label"] for r in doc["rows"]] == list(result.labels)
+    assert doc["rows"][0]["losses"]["total_loss"] == result.rows[0].losses["total_loss"]
+    assert doc["units"]["max_q"] == "Pa"
+    assert doc["definition"]["limits"]["max_dynamic_pressure"] == 40000.0
+    assert "solution" not in doc["rows"][0]
+
+
+def test_a_failed_candidate_is_marked(result, problem):
+    """A solve stopped by IPOPT's iteration limit is a failed candidate: the comparison says
+    so and the table marks its column and prints its status."""
+    failed = solve(hand_picked_problem(problem, HAND), MESH, "gravity_turn",
+                   ipopt={"max_iter": 3})
+    assert not failed.success
+    assert failed.status == "Maximum_Iterations_Exceeded"
+    broken = Comparison(problem, MESH, result.rows[:2]
+                        + (ComparisonRow.from_solution(HAND_PICKED, failed),))
+    assert not broken.success
+    text = broken.table()
+    assert "hand-picked FAILED" in text.splitlines()[1]
+    assert re.search(r"^converged\s+yes\s+yes\s+NO$", text, re.M)
+    assert f"hand-picked: IPOPT {failed.status}" in text
+
+
+def test_hand_picked_inputs(problem):
+    pinned = hand_picked_problem(problem, Guidance(pitchover_speed=120.0, pitchover_angle=3.0))
+    assert pinned.pitchover_speed_bounds == (120.0, 120.0)
+    assert pinned.pitchover_angle_bounds == (3.0, 3.0)
+    assert pinned.guidance.program == "gravity_turn"
+    assert hand_picked_problem(problem, (120.0, 3.0)).pitchover_speed_bounds == (120.0, 120.0)
+    with pytest.raises(ProblemError, match="give a Guidance or a pair"):
+        hand_picked_problem(problem, "fast")
+    with pytest.raises(ProblemError, match="must exceed the initial speed 10 m/s"):
+        hand_picked_problem(problem, (5.0, 3.0))
+    with pytest.raises(ProblemError, match="pitchover_angle"):
+        hand_picked_problem(problem, (100.0, 95.0))
+    tilted = problem.replace(initial=dataclasses.replace(problem.initial, flight_path_angle=80.0))
+    with pytest.raises(ProblemError, match="no pitch-over to pick"):
+        hand_picked_problem(tilted, (100.0, 3.0))
+
+
+def test_vertical_launch_reproduces_the_lecture_table():
+    """Stengel MAE 342, "Typical velocity loss due to drag during launch": vertical launch,
+    constant T/W, C_D S/m = 0.0002 m^2/kg, to 80 km: 336 / 474 / 581 m/s (2 %); equal to the
+    independent integration of tests/test_lecture.py (333.128 / 471.113 / 576.994, 1e-5)."""
+    reference = {2.0: 333.128, 3.0: 471.113, 4.0: 576.994}
+    for tw, lecture in LECTURE_DRAG_LOSS.items():
+        p = vertical_launch(tw)
+        s = p.vehicle.stages[0]
+        assert s.drag_coefficient * s.reference_area / p.vehicle.liftoff_mass == pytest.approx(2e-4)
+        assert p.vehicle.thrust_to_weight(p.earth.g0) == pytest.approx(tw)
+        drag = vertical_launch_losses(tw).drag
+        assert drag == pytest.approx(lecture, rel=0.02)
+        assert drag == pytest.approx(reference[tw], rel=1e-5)
+    with pytest.raises(ProblemError, match="must exceed 1"):
+        vertical_launch(0.9)
+
+
+def test_loss_sweep_grid():
+    sweep = loss_sweep([2.0, 3.0, 4.0], [1e-4, 2e-4])
+    assert sweep.drag.shape == (2, 3) and sweep.gravity.shape == (2, 3)
+    assert sweep.drag[1] == pytest.approx([333.128, 471.113, 576.994], rel=1e-5)
+    assert (sweep.drag[0] < sweep.drag[1]).all()  # less C_D S/m, less drag loss
+    assert (sweep.total == sweep.drag + sweep.gravity).all()
+    with pytest.raises(ValueError):
+        sweep.drag[0, 0] = 0.0  # frozen
+    df = sweep.to_pandas()
+    assert list(df.columns) == ["drag_parameter", "thrust_to_weight", "drag_loss", "gravity_loss",
+                                "total_loss"]
+    assert len(df) == 6 and math.isclose(df["drag_loss"].iloc[3], sweep.drag[1, 0])
+
+
+# ---------------------------------------------------------------- the CLI
+
+
+def test_cli_compare_json_csv_and_plot(tmp_path, capsys):
+    out, plot = tmp_path / "cmp.csv", tmp_path / "cmp.png"
+    status = main(["compare", "ascent200", "--nodes", "40", "--pitchover", "300", "10",
+                   "--json", "--out", str(out), "--plot", str(plot)])
+    stdout, err = capsys.readouterr()
+    assert status == 0, err
+    doc = json.loads(stdout)
+    assert doc["success"] is True and doc["method"] == "HermiteSimpson(intervals=40)"
+    totals = [r["losses"]["total_loss"] for r in doc["rows"]]
+    assert totals[0] < totals[1] < totals[2]
+    assert doc["source"].endswith("ascent200.toml")
+    lines = out.read_text().splitlines()
+    assert lines[0].startswith("label,steering,success,status,objective,final_mass [kg]")
+    assert "loss_total_loss [m/s]" in lines[0] and len(lines) == 4
+    assert lines[3].startswith("hand-picked,gravity_turn,True,")
+    assert plot.read_bytes().startswith(b"\x89PNG") and plot.stat().st_size > 50_000
+
+
+def test_cli_compare_exit_codes(tmp_path, capsys):
+    status = main(["compare", "ascent200", "--nodes", "20", "--max-iter", "3", "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert status == 1  # the solves failed: the document still comes, marked
+    assert doc["success"] is False
+    assert [r["status"] for r in doc["rows"]] == ["Maximum_Iterations_Exceeded"] * 2
+    status = main(["compare", "ascent200", "--nodes", "20", "--max-iter", "3"])
+    stdout = capsys.readouterr().out
+    assert status == 1 and "free steering FAILED" in stdout
+    assert "free steering: IPOPT Maximum_Iterations_Exceeded" in stdout
+    status = main(["compare", "ascent200", "--pitchover", "-5", "10"])
+    _, err = capsys.readouterr()
+    assert status == 2 and err.startswith("ascent-opt: error: ")
+    assert "guidance.pitchover_speed = -5 m/s" in err
+    status = main(["compare", "ascent200", "--out", str(tmp_path / "x.txt")])
+    _, err = capsys.readouterr()
+    assert status == 2 and "must end in .json or .csv" in err
+    assert main(["compare", "--help"]) == 0
+    assert "--pitchover SPEED ANGLE" in capsys.readouterr().out
