@@ -24,7 +24,10 @@
 
 # %%
 # %matplotlib inline
-from ascent_opt import HermiteSimpson, load_problem, simulate
+import numpy as np
+
+from ascent_opt import HermiteSimpson, Radau, load_problem, simulate, solve
+from ascent_opt.orbit import elements_from_state
 from ascent_opt.compare import BEST_GRAVITY_TURN, FREE, compare
 from ascent_opt.plotting import dashboard
 
@@ -56,8 +59,8 @@ dashboard(flight, labels=["simulated gravity turn"], limits=problem.limits,
 # rise, first-stage burn, coast, second-stage burn) its own collocation mesh, linked by the
 # staging mass drop.
 #
-# One input matters for free steering: the vertical rise. Left free (the problem allows a
-# pitch-over from 1 m/s), the point-mass optimum tips over within two seconds of lift-off,
+# One input matters for free steering: the vertical rise. Left free down to a low speed
+# (the default allows a pitch-over from 20 m/s), the point-mass optimum tips over soon after lift-off,
 # because γ' = (T sin α)/(m V) is huge at a few m/s; no vehicle can do that next to its tower.
 # We require the vertical rise to reach 50 m/s first, for both candidates.
 
@@ -84,8 +87,38 @@ left = problem.vehicle.stages[-1].dry_mass + problem.vehicle.payload_mass
  "best gravity turn: unburnt propellant [kg]": round(best.final_mass - left, 1) + 0.0}
 
 # %% [markdown]
-# *Coming next*: an orbital ascent of the Delta III on the round, rotating Earth (the yapss /
-# Betts reference problem) will be added here when the round-Earth optimizer lands.
+# ## To orbit: Delta III on the round, rotating Earth
+#
+# The field's standard multi-stage benchmark (Benson; Betts 2010, Example 6.15): six solid
+# boosters and the first stage, then three boosters and the first stage, the first stage
+# alone, and the second stage, from 28.5° N to a transfer orbit fixed by a, e, i, RAAN and
+# the argument of perigee. The four phases are the four "stages" of `problems/delta3.toml`;
+# the thrust direction is free at every node and the optimizer maximizes the final mass.
+
+# %%
+delta3 = load_problem("delta3")
+orbit = solve(delta3, Radau(5, 5))
+print(f"final mass {orbit.objective:.3f} kg at t = {orbit.final_time:.3f} s "
+      f"(published 7529.712 kg, 924.139 s); {orbit.iterations} IPOPT iterations")
+
+# %%
+dashboard(orbit, labels=["Delta III optimum"], losses=True, limits=delta3.limits,
+          title="Delta III: re-flown optimum over its collocation points")
+
+# %% [markdown]
+# The re-flight by CVODES from the pad, with the optimal thrust directions, lands on the
+# target orbit: the elements it reaches, against the target.
+
+# %%
+tr = orbit.resimulation
+r = np.array([tr[n][-1] for n in ("rx", "ry", "rz")])
+v = np.array([tr[n][-1] for n in ("vx", "vy", "vz")])
+el = elements_from_state(r, v, delta3.earth.mu)
+tg = delta3.target
+{"a error [m]": round(el["a"] - tg.semi_major_axis, 1),
+ "e error": float(f"{el['e'] - tg.eccentricity:.2e}"),
+ "i error [deg]": float(f"{np.degrees(el['i']) - tg.inclination:.2e}"),
+ "RAAN error [deg]": float(f"{np.degrees(el['raan']) - tg.raan:.2e}")}
 
 # %% [markdown]
 # ## Headline numbers
@@ -100,5 +133,7 @@ assert free.final_speed > best.final_speed
 assert abs(free.final_mass - left) < 1.0  # free steering burns everything
 assert best.final_mass - left > 100.0  # the gravity turn cannot
 assert free.losses["total_loss"] < best.losses["total_loss"]
+assert abs(orbit.objective - 7529.712) < 0.05 and abs(orbit.final_time - 924.139) < 0.05
 print(f"staging at {t_stage:.1f} s drops {mass_jump:.0f} kg; free steering "
-      f"{free.final_speed:.1f} m/s vs best gravity turn {best.final_speed:.1f} m/s")
+      f"{free.final_speed:.1f} m/s vs best gravity turn {best.final_speed:.1f} m/s; "
+      f"Delta III {orbit.objective:.3f} kg")
