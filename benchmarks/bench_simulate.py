@@ -5,7 +5,7 @@ A two-stage flat-earth gravity turn (stage 1: 20 t dry, 230 t propellant, 5.5 MN
 5 t payload; C_D(Mach) table, S = 10 m^2; exponential atmosphere; vertical rise to 60 m/s,
 3 deg kick) is flown by
 
-* ``ascent_opt.simulate`` (CasADi model Function, CVODES, rtol = atol = 1e-10 on scaled
+* ``ascent_opt.simulate`` (CasADi model Function, CVODES Adams, rtol = atol = TOL on scaled
   states, 201 output points per segment, events located by an Illinois iteration), and
 * ``scipy.integrate.solve_ivp`` (RK45 and LSODA, rtol 1e-8) on a numpy copy of the same
   right-hand side written below, with terminal events for the pitch-over speed, burn-out and
@@ -13,7 +13,7 @@ A two-stage flat-earth gravity turn (stage 1: 20 t dry, 230 t propellant, 5.5 MN
 
 The numpy right-hand side is the baseline only; the package never uses it. It reproduces the
 model term for term: exponential density and pressure, the smooth US76 speed of sound used
-for Mach, the C_D(Mach) cubic not-a-knot spline with its smooth clamp, back-pressure thrust,
+for Mach, the C_D(Mach) table with rounded corners, back-pressure thrust,
 the regularized 1/V, the vertical-rise flag and the four loss integrals.
 
 Run: ``python benchmarks/bench_simulate.py [--runs N]``. Prints the agreement on the final
@@ -27,12 +27,11 @@ import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.interpolate import make_interp_spline
 
 from ascent_opt.atmosphere import Atmosphere
 from ascent_opt.earth import Earth
 from ascent_opt.problem import Guidance, Problem
-from ascent_opt.simulate import N_GRID, simulate
+from ascent_opt.simulate import N_GRID, TOL, simulate
 from ascent_opt.vehicle import Stage, Vehicle
 
 CD_TABLE = ((0.0, 0.30), (0.8, 0.32), (1.0, 0.45), (1.2, 0.50), (2.0, 0.38), (4.0, 0.28),
@@ -84,17 +83,17 @@ def speed_of_sound(h):
 
 
 class DragCoefficient:
-    """C_D(Mach): cubic not-a-knot spline through the table, smoothly clamped to its range."""
+    """C_D(Mach): linear through the table with rounded corners, constant beyond its ends."""
 
     def __init__(self, table):
         mach, cd = np.array(table).T
-        self.spline = make_interp_spline(mach, cd, k=3)
-        self.width = 0.01 * (mach[-1] - mach[0])
-        self.lo, self.hi = mach[0] + 2 * self.width, mach[-1] - 2 * self.width
+        slopes = np.concatenate([[0.0], np.diff(cd) / np.diff(mach), [0.0]])
+        self.kinks, self.mach, self.cd0 = np.diff(slopes), mach, cd[0]
+        self.width = min(0.1 * float(np.min(np.diff(mach))), 0.05)
 
     def __call__(self, mach):
-        w = self.width
-        return float(self.spline(_smooth_min(_smooth_max(mach, self.lo, w), self.hi, w)))
+        x = mach - self.mach
+        return float(self.cd0 + np.sum(self.kinks * 0.5 * (x + np.sqrt(x * x + self.width**2))))
 
 
 def make_rhs(stage, g0, vertical):
@@ -203,8 +202,8 @@ def main(argv=None):
           f"h = {ref_h:.4f} m, {len(tr.time)} output points, events "
           + ", ".join(f"{e.name} {e.time:.4f} s" for e in tr.events))
 
-    rows = [("ascent_opt CVODES 1e-10", median_ms(lambda: simulate(problem), args.runs), "")]
-    # rtol 1e-8 is the comparison asked for; 1e-10 matches the CVODES tolerance of simulate
+    rows = [(f"ascent_opt CVODES {TOL:.0e}", median_ms(lambda: simulate(problem), args.runs), "")]
+    # rtol 1e-8 is the comparison asked for; 1e-10 is about the accuracy of simulate
     for method, rtol in (("RK45", RTOL), ("LSODA", RTOL), ("RK45", 1e-10), ("LSODA", 1e-10)):
         stats = {}
         t, x = fly_scipy(problem, method, rtol, stats)
