@@ -20,196 +20,17 @@ from dataclasses import dataclass, field, replace
 import casadi as ca
 import numpy as np
 
-from . import orbit
 from . import simulate as sim
 from .earth import launch_azimuth
+from .phases import PhasePlan, plan_phases
 from .problem import Problem, parse_objective
 from .signals import names
+from .solution import PhaseResult, Solution, SolveError
+from .targets import final_conditions, speed_altitude
 from .transcription import HermiteSimpson, Radau, Trapezoidal
-from .validation import ProblemError
 
 SYM = ca.SX
 DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes"}
-
-
-# ---------------------------------------------------------------- phase plan
-
-
-@dataclass(frozen=True)
-class PhasePlan:
-    """One phase of the NLP (internal, but printed in solutions)."""
-
-    name: str
-    stage: int
-    vertical: bool = False  # flight-path angle held at 90 deg
-    steer: bool = False  # thrust angle is a decision variable
-    throttle: tuple = (1.0, 1.0)
-    coast: bool = False
-    duration: float | None = None  # fixed duration (s), else free
-    end_mass: float | None = None  # fixed end mass (propellant depleted)
-    min_mass: float = 0.0
-    ends_at_pitchover: bool = False
-    kick_after: bool = False
-    drop_after: float = 0.0  # mass dropped after the phase (kg)
-
-
-def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
-    """The phase sequence of ``problem`` for a steering mode (default: the problem's).
-
-    A stage that cannot throttle burns for its fixed burn time (unless it is the
-    last one, which may stop early on the target); one that can throttle ends
-    when its propellant is gone.
-    """
-    steering = steering or problem.steering
-    veh = problem.vehicle
-    ini = problem.initial
-    if problem.model == "round" and steering != "free":
-        raise ProblemError(
-            f"steering = {steering!r}: on the round Earth the optimizer chooses the thrust "
-            "direction at every node; use steering = 'free'")
-    vertical_start = problem.model == "flat" and ini.flight_path_angle >= 90.0 - 1e-9
-    phases = []
-    if steering != "vertical" and vertical_start and (steering == "gravity_turn" or ini.speed == 0):
-        phases.append(PhasePlan("vertical_rise", 0, vertical=True,
-                                throttle=_throttle(veh.stages[0]),
-                                min_mass=veh.mass_at_ignition(0) - veh.stages[0].propellant_mass,
-                                ends_at_pitchover=True, kick_after=steering == "gravity_turn"))
-    for k, stage in enumerate(veh.stages):
-        last = k == len(veh.stages) - 1
-        burnout_mass = veh.mass_at_ignition(k) - stage.propellant_mass
-        fixed = stage.min_throttle >= 1.0 and not last and not (phases and k == 0)
-        name = {"vertical": "vertical", "gravity_turn": "gravity_turn", "free": "burn"}[steering]
-        phases.append(PhasePlan(
-            f"{name}_{stage.name}", k, vertical=steering == "vertical",
-            steer=steering == "free", throttle=_throttle(stage),
-            duration=stage.burn_time(problem.earth.g0) if fixed else None,
-            end_mass=None if last or fixed else burnout_mass, min_mass=burnout_mass,
-            drop_after=veh.dropped_after(k)))
-        if not last and stage.coast_after > 0:
-            phases.append(PhasePlan(f"coast_{stage.name}", k + 1, vertical=steering == "vertical",
-                                    steer=problem.model == "round",
-                                    throttle=(0.0, 0.0), coast=True, duration=stage.coast_after,
-                                    min_mass=0.0))
-    return tuple(phases)
-
-
-def _throttle(stage):
-    return (stage.min_throttle, 1.0)
-
-
-# ---------------------------------------------------------------- results
-
-
-@dataclass(frozen=True)
-class PhaseResult:
-    """One solved phase: node times (s) and named series (SI)."""
-
-    name: str
-    time: np.ndarray  # state nodes
-    states: dict
-    control_time: np.ndarray
-    controls: dict
-    point_time: np.ndarray  # where dynamics and path limits are enforced
-    point_states: dict  # states at point_time
-    outputs: dict  # model outputs at point_time
-    costates: dict | None = None  # at point_time (Radau only)
-    hamiltonian: np.ndarray | None = None
-
-
-@dataclass(frozen=True)
-class Solution:
-    """A solved (or failed) optimal ascent. Failure is data: read ``status``, ``diagnosis``."""
-
-    problem: Problem
-    method: tuple  # the transcription of each phase
-    steering: str
-    success: bool
-    status: str
-    iterations: int
-    objective: float  # in the unit of the objective quantity, sign as stated
-    build_seconds: float
-    solve_seconds: float
-    phases: tuple
-    plan: tuple
-    pitchover_speed: float | None
-    pitchover_angle: float | None  # deg
-    losses: object  # LossBudget from the collocation quadrature
-    diagnosis: tuple = ()
-    resimulation: object = None  # Trajectory re-flown with the optimal controls
-    resim_final_error: dict = field(default_factory=dict)
-    resim_max_path_violation: float = math.nan
-    mesh_errors: tuple = ()  # largest relative defect of an explicit integration, per phase
-    mesh_history: tuple = ()  # (nodes, largest error) per mesh-refinement pass
-    raw: dict = field(default_factory=dict, repr=False)
-
-    @property
-    def final(self):
-        """Final state by name (SI)."""
-        last = self.phases[-1]
-        return {k: float(v[-1]) for k, v in last.states.items()}
-
-    @property
-    def final_time(self):
-        return float(self.phases[-1].time[-1])
-
-    def series(self, name):
-        """``(time, values)`` of a state, control or output over all phases."""
-        ts, vs = [], []
-        for ph in self.phases:
-            for t_key, src in (("time", ph.states), ("control_time", ph.controls),
-                               ("point_time", ph.outputs)):
-                if name in src:
-                    ts.append(getattr(ph, t_key))
-                    vs.append(src[name])
-                    break
-        if not ts:
-            raise KeyError(f"no series {name!r}")
-        return np.concatenate(ts), np.concatenate(vs)
-
-    def summary(self):
-        """Headline numbers as a plain dict (SI units), CLI ``--json`` keys."""
-        tq, q = self.series("dynamic_pressure")
-        tn, n = self.series("load_factor")
-        f = self.final
-        end = self.phases[-1].outputs
-        speed = f["V"] if "V" in f else float(end["speed"][-1])
-        d = {
-            "success": bool(self.success),
-            "status": self.status,
-            "iterations": int(self.iterations),
-            "objective": float(self.objective),
-            "objective_name": self.problem.objective,
-            "method": repr(self.method[0]) if len(set(self.method)) == 1
-            else [repr(m) for m in self.method],
-            "mesh_errors": list(self.mesh_errors),
-            "steering": self.steering,
-            "build_seconds": self.build_seconds,
-            "solve_seconds": self.solve_seconds,
-            "final_time": self.final_time,
-            "final_mass": f["m"],
-            "final_altitude": float(end["altitude"][-1]),
-            "final_speed": speed,
-            "final_flight_path_angle": float(end["flight_path_angle"][-1]),
-            "max_q": float(np.max(q)),
-            "max_q_time": float(tq[np.argmax(q)]),
-            "max_load_factor": float(np.max(n)),
-            "max_load_factor_time": float(tn[np.argmax(n)]),
-            "pitchover_speed": self.pitchover_speed,
-            "pitchover_angle": self.pitchover_angle,
-            "losses": self.losses.as_dict(),
-            "resim_final_error": self.resim_final_error,
-            "resim_max_path_violation": self.resim_max_path_violation,
-            "diagnosis": list(self.diagnosis),
-        }
-        return d
-
-
-class SolveError(RuntimeError):
-    """Raised by :func:`solve` with ``raise_on_failure=True``; ``.solution`` holds the data."""
-
-    def __init__(self, solution):
-        super().__init__(f"IPOPT: {solution.status}; " + "; ".join(solution.diagnosis))
-        self.solution = solution
 
 
 # ---------------------------------------------------------------- NLP assembly
@@ -364,85 +185,6 @@ def _controls(V, problem, model, ph, t_nodes, t_guess, u_guess):
     d0 /= np.maximum(np.linalg.norm(d0, axis=0), 1e-12)
     direction = V.add((3, n), -1.0, 1.0, d0, 1.0)
     return ca.vertcat(eta, direction)
-
-
-def _speed_altitude(problem, model, x):
-    """Speed (inertial on the round Earth) and altitude of a state, as expressions."""
-    if model.kind == "flat":
-        return x[model.index("V")], x[model.index("h")]
-    return ca.sqrt(ca.sumsqr(x[3:6])), ca.sqrt(ca.sumsqr(x[0:3])) - problem.earth.radius
-
-
-def _final_conditions(problem, model, x, scale):
-    """Target conditions as ``(name, expr, lower, upper, reference, unit)``, SI units."""
-    tg = problem.target
-    out = []
-
-    def add(field_name, expr, value, ref, unit, to_si=1.0):
-        if value is None:
-            return
-        lo, hi = (value, value) if np.isscalar(value) else value
-        out.append((f"final {field_name.replace('_', ' ')} misses target.{field_name}", expr,
-                    lo * to_si, hi * to_si, ref, unit))
-
-    speed, altitude = _speed_altitude(problem, model, x)
-    if model.kind == "flat":
-        add("altitude", altitude, tg.altitude, scale[model.index("h")], "m")
-        add("speed", speed, tg.speed, scale[model.index("V")], "m/s")
-        add("flight_path_angle", x[model.index("gamma")], tg.flight_path_angle, 1.0, "rad",
-            math.pi / 180)
-        return out
-    mu, R = problem.earth.mu, problem.earth.radius
-    vc = math.sqrt(mu / R)
-    r, v = x[0:3], x[3:6]
-    add("altitude", altitude, tg.altitude, 0.1 * R, "m")
-    add("speed", speed, tg.speed, vc, "m/s")
-    if tg.flight_path_angle is not None:  # inertial: sin(gamma) = r.v / (|r| |v|)
-        value = tg.flight_path_angle
-        lo, hi = (value, value) if np.isscalar(value) else value
-        out.append(("final flight path angle misses target.flight_path_angle",
-                    ca.dot(r, v) / (ca.norm_2(r) * speed), math.sin(math.radians(lo)),
-                    math.sin(math.radians(hi)), 1.0, "(sin)"))
-    h = orbit.angular_momentum(r, v)
-    e_vec = orbit.eccentricity_vector(r, v, mu)
-    if tg.raan is not None:  # the whole orbit: h vector and the in-plane e vector
-        h_t, e_t, P, Q = orbit.orbit_target_vectors(
-            tg.semi_major_axis, tg.eccentricity, math.radians(tg.inclination),
-            math.radians(tg.raan), math.radians(tg.argument_of_perigee), mu)
-        for k, axis in enumerate("xyz"):
-            out.append((f"final angular momentum h_{axis} misses the target orbit", h[k],
-                        h_t[k], h_t[k], R * vc, "m^2/s"))
-        out.append(("final eccentricity vector (along perigee) misses the target orbit",
-                    ca.dot(e_vec, ca.DM(P)), tg.eccentricity, tg.eccentricity, 1.0, ""))
-        out.append(("final eccentricity vector (normal to perigee) misses the target orbit",
-                    ca.dot(e_vec, ca.DM(Q)), 0.0, 0.0, 1.0, ""))
-        return out
-    if tg.inclination is not None:  # cos i = h_z / |h|
-        ci = math.cos(math.radians(tg.inclination))
-        out.append(("final inclination misses target.inclination", h[2] / ca.norm_2(h), ci, ci,
-                    1.0, "(cos)"))
-    if tg.perigee_altitude is not None and tg.perigee_altitude == tg.apogee_altitude:
-        # circular: energy and |h| have parallel gradients there; use radius, speed, r.v = 0
-        rc = R + tg.perigee_altitude
-        out.append(("final radius misses the circular target orbit", ca.norm_2(r), rc, rc,
-                    0.1 * R, "m"))
-        out.append(("final speed misses the circular orbit speed", speed,
-                    math.sqrt(mu / rc), math.sqrt(mu / rc), vc, "m/s"))
-        out.append(("final flight-path angle misses the circular orbit (r.v = 0)",
-                    ca.dot(r, v) / (ca.norm_2(r) * speed), 0.0, 0.0, 1.0, "(sin)"))
-    elif tg.semi_major_axis is not None or tg.perigee_altitude is not None:
-        if tg.semi_major_axis is not None:
-            a, e = tg.semi_major_axis, tg.eccentricity
-        else:
-            rp, ra = R + tg.perigee_altitude, R + tg.apogee_altitude
-            a, e = 0.5 * (rp + ra), (ra - rp) / (ra + rp)
-        energy = orbit.specific_energy(r, v, mu)
-        out.append(("final orbital energy misses the target orbit", energy, -mu / (2 * a),
-                    -mu / (2 * a), vc * vc, "J/kg"))
-        h2 = mu * a * (1 - e * e)
-        out.append(("final angular momentum misses the target orbit", ca.sumsqr(h), h2, h2,
-                    (R * vc) ** 2, "m^4/s^2"))
-    return out
 
 
 def default_method(problem):
@@ -605,9 +347,9 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     limit("total time exceeds max_time", dur_total / problem.max_time, 0.0, 1.0,
           scale=problem.max_time, unit="s")
     x_end = prev_end
-    for name, expr, lo, hi, ref, unit in _final_conditions(problem, model, x_end, scale):
+    for name, expr, lo, hi, ref, unit in final_conditions(problem, model, x_end, scale):
         limit(name, expr / ref, lo / ref, hi / ref, scale=ref, unit=unit)
-    end_speed, end_altitude = _speed_altitude(problem, model, x_end)
+    end_speed, end_altitude = speed_altitude(problem, model, x_end)
 
     losses = quad_terms["gravity_loss_rate"] + quad_terms["drag_loss_rate"] + \
         quad_terms["steering_loss_rate"]
@@ -996,4 +738,4 @@ def _with_resimulation(sol):
 
 
 __all__ = ["HermiteSimpson", "Radau", "Trapezoidal", "solve", "Solution", "SolveError",
-           "plan_phases"]
+           "PhaseResult", "PhasePlan", "plan_phases", "default_method", "per_phase", "build"]

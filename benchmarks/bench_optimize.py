@@ -166,12 +166,12 @@ def _last_json(text):
     return None
 
 
-def run_process(cmd, cwd, timeout):
+def run_process(cmd, cwd, timeout, env=None):
     """Run ``cmd``; return ``(json document or None, wall s, error or None)``."""
     t0 = time.perf_counter()
     try:
         p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout,
-                           check=False)
+                           check=False, env=env)
     except subprocess.TimeoutExpired:
         return None, time.perf_counter() - t0, f"{TIMED_OUT} {timeout:.0f} s"
     wall = time.perf_counter() - t0
@@ -201,7 +201,11 @@ def peer_python(tool):
 
 def run_peer(tool, problem, n, workdir, timeout):
     script = PEERS_DIR / f"{SCRIPT_PREFIX[problem]}_{tool}.py"
-    doc, wall, err = run_process([str(peer_python(tool)), str(script), str(n)], workdir, timeout)
+    env = None
+    if tool == "dymos":  # its temporary run directory inside ours: removed after a time-out
+        env = dict(os.environ, TMPDIR=str(workdir))
+    doc, wall, err = run_process([str(peer_python(tool)), str(script), str(n)], workdir, timeout,
+                                 env)
     if doc is None:
         return None, None, err, wall
     nlp = doc.get("nlp_solver_s")

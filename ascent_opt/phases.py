@@ -1,0 +1,68 @@
+"""The phase sequence of an ascent NLP: vertical rise, burns per stage, coasts."""
+
+from dataclasses import dataclass
+
+from .problem import Problem
+from .validation import ProblemError
+
+
+@dataclass(frozen=True)
+class PhasePlan:
+    """One phase of the NLP (internal, but printed in solutions)."""
+
+    name: str
+    stage: int
+    vertical: bool = False  # flight-path angle held at 90 deg
+    steer: bool = False  # thrust angle is a decision variable
+    throttle: tuple = (1.0, 1.0)
+    coast: bool = False
+    duration: float | None = None  # fixed duration (s), else free
+    end_mass: float | None = None  # fixed end mass (propellant depleted)
+    min_mass: float = 0.0
+    ends_at_pitchover: bool = False
+    kick_after: bool = False
+    drop_after: float = 0.0  # mass dropped after the phase (kg)
+
+
+def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
+    """The phase sequence of ``problem`` for a steering mode (default: the problem's).
+
+    A stage that cannot throttle burns for its fixed burn time (unless it is the
+    last one, which may stop early on the target); one that can throttle ends
+    when its propellant is gone.
+    """
+    steering = steering or problem.steering
+    veh = problem.vehicle
+    ini = problem.initial
+    if problem.model == "round" and steering != "free":
+        raise ProblemError(
+            f"steering = {steering!r}: on the round Earth the optimizer chooses the thrust "
+            "direction at every node; use steering = 'free'")
+    vertical_start = problem.model == "flat" and ini.flight_path_angle >= 90.0 - 1e-9
+    phases = []
+    if steering != "vertical" and vertical_start and (steering == "gravity_turn" or ini.speed == 0):
+        phases.append(PhasePlan("vertical_rise", 0, vertical=True,
+                                throttle=_throttle(veh.stages[0]),
+                                min_mass=veh.mass_at_ignition(0) - veh.stages[0].propellant_mass,
+                                ends_at_pitchover=True, kick_after=steering == "gravity_turn"))
+    for k, stage in enumerate(veh.stages):
+        last = k == len(veh.stages) - 1
+        burnout_mass = veh.mass_at_ignition(k) - stage.propellant_mass
+        fixed = stage.min_throttle >= 1.0 and not last and not (phases and k == 0)
+        name = {"vertical": "vertical", "gravity_turn": "gravity_turn", "free": "burn"}[steering]
+        phases.append(PhasePlan(
+            f"{name}_{stage.name}", k, vertical=steering == "vertical",
+            steer=steering == "free", throttle=_throttle(stage),
+            duration=stage.burn_time(problem.earth.g0) if fixed else None,
+            end_mass=None if last or fixed else burnout_mass, min_mass=burnout_mass,
+            drop_after=veh.dropped_after(k)))
+        if not last and stage.coast_after > 0:
+            phases.append(PhasePlan(f"coast_{stage.name}", k + 1, vertical=steering == "vertical",
+                                    steer=problem.model == "round",
+                                    throttle=(0.0, 0.0), coast=True, duration=stage.coast_after,
+                                    min_mass=0.0))
+    return tuple(phases)
+
+
+def _throttle(stage):
+    return (stage.min_throttle, 1.0)
