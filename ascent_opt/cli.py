@@ -186,9 +186,11 @@ def _output_arguments(p, what):
 
 
 def _method_arguments(p):
-    p.add_argument("--method", choices=("hs", "lgr", "trapezoidal"), default=None,
-                   help="Hermite-Simpson, Legendre-Gauss-Radau or trapezoidal collocation "
-                   "(default: hs on the flat model, lgr on the round Earth)")
+    p.add_argument("--method", choices=("hs", "hs-midpoint", "lgr", "trapezoidal"),
+                   default=None,
+                   help="Hermite-Simpson (linear controls; hs-midpoint: free midpoint "
+                   "controls), Legendre-Gauss-Radau or trapezoidal collocation (default: hs "
+                   "on the flat model, lgr on the round Earth)")
     p.add_argument("--nodes", type=int, default=None, metavar="N",
                    help="mesh size per phase: Hermite-Simpson / trapezoidal intervals "
                    "(default 100 / 400) or Radau segments of degree 4 (default 8)")
@@ -215,8 +217,8 @@ def _method(args, problem):
     if args.nodes is not None and args.nodes < 1:
         raise _BadInput(f"--nodes {args.nodes}: must be a positive integer")
     kind = args.method or ("hs" if problem.model == "flat" else "lgr")
-    if kind == "hs":
-        return HermiteSimpson(args.nodes or 100)
+    if kind in ("hs", "hs-midpoint"):
+        return HermiteSimpson(args.nodes or 100, midpoint_controls=kind == "hs-midpoint")
     if kind == "trapezoidal":
         return Trapezoidal(args.nodes or 400)
     return Radau(args.nodes or 8, 4)

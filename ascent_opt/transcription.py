@@ -139,7 +139,10 @@ class HermiteSimpson(_Mesh):
     States live at the mesh points and interval midpoints (2N+1 nodes); controls
     at the mesh points, linear in between (the midpoint control is the mean of
     its neighbours, so controls cannot chatter node to node and a re-flight with
-    linear controls integrates what Simpson's rule integrated). Per interval the
+    linear controls integrates what Simpson's rule integrated). With
+    ``midpoint_controls=True`` the midpoint controls are free variables, the
+    classic form (more accurate for a given mesh where controls are smooth, prone
+    to chatter on constrained arcs). Per interval the
     Hermite condition ``x_c = (x_k + x_k+1)/2 + h/8 (f_k - f_k+1)`` and Simpson's
     rule ``x_k+1 - x_k = h/6 (f_k + 4 f_c + f_k+1)`` are the defects (Betts 2010,
     sec. 4.6.6); every dynamics evaluation is on decision variables, which keeps
@@ -148,11 +151,15 @@ class HermiteSimpson(_Mesh):
 
     name = "hs"
 
-    def __init__(self, intervals=100, breaks=None):
+    def __init__(self, intervals=100, breaks=None, midpoint_controls=False):
         super().__init__(intervals, breaks)
+        self.midpoint_controls = bool(midpoint_controls)
 
     def _with_breaks(self, breaks):
-        return HermiteSimpson(breaks=breaks)
+        return HermiteSimpson(breaks=breaks, midpoint_controls=self.midpoint_controls)
+
+    def _repr_extra(self):
+        return ", midpoint_controls=True" if self.midpoint_controls else ""
 
     @property
     def intervals(self):
@@ -168,8 +175,9 @@ class HermiteSimpson(_Mesh):
 
     @property
     def control_tau(self):
-        """Normalized times of the control nodes: the mesh points."""
-        return self.breaks
+        """Normalized times of the control nodes: the mesh points (and the midpoints with
+        ``midpoint_controls=True``, the classic form with free midpoint controls)."""
+        return self.state_tau if self.midpoint_controls else self.breaks
 
     @property
     def points_tau(self):
@@ -183,10 +191,13 @@ class HermiteSimpson(_Mesh):
         duration: phase length (s). Path limits hold at all 2N+1 nodes.
         """
         n = self.count
-        order = np.empty(2 * n + 1, dtype=int)
-        order[0::2] = np.arange(n + 1)
-        order[1::2] = n + 1 + np.arange(n)
-        u_all = ca.horzcat(U, 0.5 * (U[:, :-1] + U[:, 1:]))[:, order.tolist()]
+        if self.midpoint_controls:
+            u_all = U
+        else:
+            order = np.empty(2 * n + 1, dtype=int)
+            order[0::2] = np.arange(n + 1)
+            order[1::2] = n + 1 + np.arange(n)
+            u_all = ca.horzcat(U, 0.5 * (U[:, :-1] + U[:, 1:]))[:, order.tolist()]
         res = evaluate(X, u_all)
         f = res["xdot"]
         h = duration * _row(self.widths, X.shape[0])
@@ -202,7 +213,7 @@ class HermiteSimpson(_Mesh):
         return Discretization(ca.horzcat(hermite, simpson), X, u_all, self.state_tau, w, res)
 
     def interpolate_controls(self, tau, U):
-        """Controls at ``tau``, linear between mesh points (as collocated)."""
+        """Controls at ``tau``, linear between control nodes (as collocated by default)."""
         return _interpolate_linear(self.control_tau, U, tau)
 
 

@@ -11,7 +11,8 @@ share the machine's noise, this runs
   reported beside it; one untimed warm-up solve per case first (the model Functions are
   compiled and cached on first use). Transcriptions matching the Opti peer: Goddard
   ``Trapezoidal(N)`` (and ``HermiteSimpson(N/4)``, about the same accuracy on 4x fewer
-  intervals), ascent200 ``HermiteSimpson(N)``;
+  intervals), ascent200 ``HermiteSimpson(N, midpoint_controls=True)`` (Opti's form, free
+  midpoint controls) and the default ``HermiteSimpson(N)`` (linear controls);
 * ascent_opt in a fresh process: ``python -m ascent_opt solve NAME --method M --nodes N --json``
   (whole process: interpreter start, imports, build, solve and the CLI's CVODES re-flight of
   the optimal controls, which the peers do not do);
@@ -85,15 +86,18 @@ def our_methods(problem, n):
     """``(cli method, nodes, primary)``: the transcriptions timed for ``problem`` at mesh N."""
     if problem == "goddard_cops":
         return [("trapezoidal", n, True), ("hs", max(n // 4, 1), False)]
-    return [("hs", n, True)]
+    # the Opti peer's Hermite-Simpson has free midpoint controls: the matching form first
+    return [("hs-midpoint", n, True), ("hs", n, False)]
 
 
 def make_method(kind, nodes):
-    return Trapezoidal(nodes) if kind == "trapezoidal" else HermiteSimpson(nodes)
+    if kind == "trapezoidal":
+        return Trapezoidal(nodes)
+    return HermiteSimpson(nodes, midpoint_controls=kind == "hs-midpoint")
 
 
 def transcription_name(kind, nodes):
-    return f"Trapezoidal({nodes})" if kind == "trapezoidal" else f"HermiteSimpson({nodes})"
+    return repr(make_method(kind, nodes))
 
 
 def normalized_objective(problem, tool, value):
@@ -338,7 +342,7 @@ def print_ratios(lines):
             a = t / opti_net
             b = (cli.median("whole") if cli and cli.runs else math.nan) / opti_whole
             c, d = rockit_s / t, dymos_s / t
-            mark = "" if primary else "  (fewer nodes, vs Opti at N)"
+            mark = "" if primary else "  (not the primary form)"
             if opti_net < opti_solve:  # build+solve cannot be shorter than the solve call
                 mark += "  * Opti net < its solve_s: import-time noise, A too high"
                 noisy = True
