@@ -572,3 +572,15 @@ def test_progress_reports_every_iteration_and_ends_at_the_optimum(capfd):
     out, err = capfd.readouterr()
     assert out == ""
     assert "ipopt iter    0" in err and "infeasibility" in err
+
+
+def test_hermite_simpson_with_midpoint_controls_matches_the_opti_peer():
+    """The classic separated Hermite-Simpson (free midpoint controls) on 100 intervals is the
+    transcription of the peers' hand-written Opti script: same optimum, 5102.38 m/s at
+    285.75 s (shared/peers README, casadi-opti N=100)."""
+    method = HermiteSimpson(100, midpoint_controls=True)
+    assert len(method.control_tau) == 201
+    sol = solve(load_problem("ascent200"), method, resimulate=False)
+    assert sol.success
+    assert sol.objective == pytest.approx(5102.38, abs=0.02)
+    assert sol.final_time == pytest.approx(285.75, abs=0.02)
