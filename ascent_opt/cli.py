@@ -201,6 +201,8 @@ def _ipopt_arguments(p):
                    help="stop IPOPT after N iterations (default 3000); a solve that stops "
                    "there counts as failed")
     p.add_argument("--log", metavar="FILE", type=Path, help="write IPOPT's log to FILE")
+    p.add_argument("--progress", action="store_true",
+                   help="print each IPOPT iteration (objective, infeasibility) on stderr")
 
 
 def _ipopt(args):
@@ -262,7 +264,7 @@ def _cmd_solve(args) -> int:
     method = _method(args, problem)
     if args.mesh_tolerance is not None and not args.mesh_tolerance > 0:
         raise _BadInput(f"--mesh-tolerance {args.mesh_tolerance}: must be positive")
-    sol = solve(problem, method, args.steering, log_file=args.log,
+    sol = solve(problem, method, args.steering, log_file=args.log, progress=args.progress,
                 mesh_tolerance=args.mesh_tolerance, ipopt=_ipopt(args))
     doc = solution_document(problem, sol, source)
     _write_out(args.out, doc, sol if sol.resimulation is not None else None, problem, source)
@@ -336,7 +338,7 @@ def _cmd_compare(args) -> int:
     _check_suffix(args.plot, ".png", "--plot")
     method = _method(args, problem)
     result = compare(problem, tuple(args.pitchover) if args.pitchover else None, method,
-                     log_file=args.log, ipopt=_ipopt(args))
+                     log_file=args.log, ipopt=_ipopt(args), progress=args.progress)
     doc = comparison_document(result, source)
     if args.out is not None:
         if args.out.suffix.lower() == ".csv":

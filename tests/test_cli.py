@@ -247,3 +247,17 @@ def test_list_json(capsys):
     assert status == 0
     assert [r["name"] for r in rows] == bundled_problems()
     assert all(r["description"] for r in rows)
+
+
+def test_solve_progress_goes_to_stderr_only(capfd):
+    """--progress prints IPOPT iterations on stderr; --json stdout stays one JSON document."""
+    import json as _json
+
+    from ascent_opt.cli import main as _main
+
+    code = _main(["solve", "goddard_cops", "--nodes", "20", "--progress", "--json"])
+    out, err = capfd.readouterr()
+    assert code == 0
+    assert _json.loads(out)["success"] is True
+    lines = [ln for ln in err.splitlines() if ln.startswith("ipopt iter")]
+    assert len(lines) == _json.loads(out)["iterations"] + 1
