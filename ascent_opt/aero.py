@@ -7,6 +7,8 @@ air-relative velocity; lift (normal force) is perpendicular to it.
 import casadi as ca
 import numpy as np
 
+from .smooth import rounded_table
+
 
 def dynamic_pressure(density, speed):
     """Dynamic pressure ``q = rho V^2 / 2`` (Pa) from density (kg/m^3) and air speed (m/s)."""
@@ -43,31 +45,13 @@ def drag_coefficient_model(drag_coefficient):
     """Return ``cd(mach)``, a smooth function of floats or CasADi symbols.
 
     ``drag_coefficient`` is a constant or a table ``((mach, cd), ...)`` with at
-    least 2 strictly increasing Mach numbers. A table is interpolated linearly
-    with every corner rounded (the hinge ``max(0, M - M_k)`` replaced by
-    ``(x + sqrt(x^2 + w^2)) / 2``, w a tenth of the narrowest spacing, at most
-    Mach 0.05) and held constant beyond its ends: C-infinity, finite for any
-    Mach, and shape preserving: a rounded corner stays between its two lines, so
-    the curve never leaves the range of the table (a cubic spline through a sharp
-    transonic peak overshoots, even below zero).
+    least 2 strictly increasing Mach numbers, interpolated by
+    :func:`~ascent_opt.smooth.rounded_table` (corners at most Mach 0.05 wide): smooth,
+    and never outside the table's values (a cubic spline through a sharp transonic
+    peak overshoots, even below zero).
     """
     if np.isscalar(drag_coefficient):
         cd = float(drag_coefficient)
         return lambda mach: cd + 0 * mach
     table = np.asarray(drag_coefficient, dtype=float)
-    machs, values = table[:, 0], table[:, 1]
-    slopes = np.concatenate([[0.0], np.diff(values) / np.diff(machs), [0.0]])
-    kinks = np.diff(slopes)  # slope change at each table Mach number
-    width = min(0.1 * float(np.min(np.diff(machs))), 0.05)
-
-    def cd(mach):  # exact end values far out; a rounded corner stays on its own side
-        return float(values[0]) + sum(float(k) * _hinge(mach - float(m), width)
-                                      for k, m in zip(kinks, machs, strict=True))
-
-    return cd
-
-
-def _hinge(x, width):
-    """Smooth ``max(0, x)``: ``(x + sqrt(x^2 + width^2)) / 2``."""
-    root = ca.sqrt if isinstance(x, (ca.SX, ca.MX, ca.DM)) else np.sqrt
-    return 0.5 * (x + root(x * x + width * width))
+    return rounded_table(table[:, 0], table[:, 1], 0.05)

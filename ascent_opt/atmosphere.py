@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .smooth import smooth_max
-from .validation import ProblemError, positive
+from .smooth import rounded_table, smooth_max
+from .validation import ProblemError, finite, positive
 
 __all__ = [
     "Atmosphere",
@@ -256,6 +256,12 @@ def us76_speed_of_sound(h):
 _MODELS = ("exponential", "us76")
 
 
+def _row(r):
+    if not isinstance(r, (list, tuple)):
+        raise ProblemError(f"atmosphere.wind row {r!r}: must be [altitude m, east m/s, north m/s]")
+    return r
+
+
 @dataclass(frozen=True)
 class Atmosphere:
     """Atmosphere model selected by name, with methods of geometric altitude h [m].
@@ -271,11 +277,15 @@ class Atmosphere:
         ``H`` [m] of the exponential model (unused by ``"us76"``).
     sea_level_density : float
         ``rho0`` [kg/m^3] of the exponential model (unused by ``"us76"``).
+    wind : tuple of (altitude m, east m/s, north m/s)
+        Wind relative to the rotating surface against altitude (the direction it blows
+        toward), interpolated smoothly and held beyond the rows; empty for calm air.
     """
 
     model: str = "exponential"
     scale_height: float = 9042.0
     sea_level_density: float = 1.225
+    wind: tuple = ()
 
     def __post_init__(self):
         if self.model not in _MODELS:
@@ -283,6 +293,22 @@ class Atmosphere:
             raise ProblemError(f"atmosphere.model = {self.model!r}: must be one of {allowed}")
         positive("atmosphere.scale_height", self.scale_height, "m")
         positive("atmosphere.sea_level_density", self.sea_level_density, "kg/m^3")
+        rows = tuple(tuple(float(finite("atmosphere.wind", v)) for v in _row(r))
+                     for r in self.wind)
+        if any(len(r) != 3 for r in rows):
+            raise ProblemError(f"atmosphere.wind = {self.wind!r}: rows must be "
+                               "[altitude m, east m/s, north m/s]")
+        heights = [r[0] for r in rows]
+        if any(b <= a for a, b in zip(heights, heights[1:], strict=False)):
+            raise ProblemError(f"atmosphere.wind altitudes {heights} must increase strictly")
+        object.__setattr__(self, "wind", rows)
+
+    def wind_east_north(self, h):
+        """Wind (east, north) [m/s] at geometric altitude h [m]; (0, 0) in calm air."""
+        if not self.wind:
+            return 0.0 * h, 0.0 * h
+        alt, east, north = (np.array(c) for c in zip(*self.wind, strict=True))
+        return (rounded_table(alt, east, 100.0)(h), rounded_table(alt, north, 100.0)(h))
 
     def density(self, h):
         """Density [kg/m^3] at geometric altitude h [m]."""

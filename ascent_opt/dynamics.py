@@ -20,6 +20,7 @@ The simulator, the optimizer, loss accounting and plots all call these
 Functions; no other module writes the physics.
 """
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -106,11 +107,15 @@ def _named_params(p):
 
 
 @lru_cache(maxsize=32)
-def flat_model(earth=None, atmosphere=None, drag_coefficient=0.0, gravity_model="constant"):
+def flat_model(earth=None, atmosphere=None, drag_coefficient=0.0, gravity_model="constant",
+               azimuth=90.0):
     """Flat-earth vertical-plane model (see module docstring).
 
     ``gravity_model`` is ``"constant"`` (g = g0) or ``"inverse_square"``
-    (g = mu / (R + h)^2, with h measured from the surface).
+    (g = mu / (R + h)^2, with h measured from the surface). Downrange points along
+    ``azimuth`` (deg from North); the atmosphere's wind component along it makes the
+    air-relative velocity (V cos gamma - w, V sin gamma), which sets q, Mach, drag
+    (opposite the air flow) and lift (normal to it).
     """
     earth, atmosphere = earth or Earth(), atmosphere or Atmosphere()
     states = table(
@@ -132,24 +137,37 @@ def flat_model(earth=None, atmosphere=None, drag_coefficient=0.0, gravity_model=
     vertical = p[len(PARAMETERS)]
     cd_model = aero.drag_coefficient_model(drag_coefficient)
 
-    rho, q, mach, D = _drag_aero(atmosphere, cd_model, h, V, pn)
+    sin_g, cos_g = ca.sin(gam), ca.cos(gam)
+    if atmosphere.wind:
+        east, north = atmosphere.wind_east_north(h)
+        az = math.radians(azimuth)
+        w_h = east * math.sin(az) + north * math.cos(az)  # horizontal wind along +range, m/s
+        V_air = ca.sqrt((V * cos_g - w_h) ** 2 + (V * sin_g) ** 2 + SPEED_EPS**2)
+        c = (V - w_h * cos_g) / V_air  # cos and sin of (gamma - gamma_air)
+        s = -w_h * sin_g / V_air
+    else:  # calm air: the air-relative velocity is the velocity
+        V_air, c, s = V, 1.0, 0.0
+    rho, q, mach, D = _drag_aero(atmosphere, cd_model, h, V_air, pn)
     sin_a, cos_a = ca.sin(alpha), ca.cos(alpha)
-    L = aero.normal_force(q, pn["lift_curve_slope"], pn["reference_area"], sin_a)
+    sin_aa = sin_a * c + cos_a * s  # angle of attack to the air flow
+    L = aero.normal_force(q, pn["lift_curve_slope"], pn["reference_area"], sin_aa)
     T = propulsion.thrust(eta, pn["thrust_vac"], pn["exit_area"], atmosphere.pressure(h))
     if gravity_model == "constant":
         g = earth.g0
     else:
         g = gravity.inverse_square_magnitude(earth.radius + h, earth.mu)
 
-    along = T * cos_a - D  # force along the velocity, N
-    normal = T * sin_a + L  # force normal to the velocity, N
-    Vdot = along / m - g * ca.sin(gam)
-    gamdot = (1 - vertical) * (normal / m - g * ca.cos(gam)) * inv_speed(V, SPEED_EPS)
-    xdot = ca.vertcat(Vdot, gamdot, V * ca.sin(gam), V * ca.cos(gam), -eta * pn["mass_flow"])
+    aero_along = -D * c + L * s  # aerodynamic force along / normal to the velocity, N
+    aero_normal = D * s + L * c
+    along = T * cos_a + aero_along
+    normal = T * sin_a + aero_normal
+    Vdot = along / m - g * sin_g
+    gamdot = (1 - vertical) * (normal / m - g * cos_g) * inv_speed(V, SPEED_EPS)
+    xdot = ca.vertcat(Vdot, gamdot, V * sin_g, V * cos_g, -eta * pn["mass_flow"])
     w = m * earth.g0
     out = {
         "altitude": h,
-        "air_speed": V,
+        "air_speed": V_air,
         "flight_path_angle": gam,
         "alpha": alpha,
         "density": rho,
@@ -158,12 +176,12 @@ def flat_model(earth=None, atmosphere=None, drag_coefficient=0.0, gravity_model=
         "drag": D,
         "lift": L,
         "thrust": T,
-        "load_factor_axial": (T - D * cos_a + L * sin_a) / w,
+        "load_factor_axial": (T + aero_along * cos_a + aero_normal * sin_a) / w,
         "load_factor": ca.sqrt(along**2 + normal**2 + (1e-9 * w) ** 2) / w,
-        "q_alpha": q * alpha,
+        "q_alpha": q * (alpha + ca.atan2(s, c)),
         "ideal_rate": T / m,
-        "gravity_loss_rate": g * ca.sin(gam),
-        "drag_loss_rate": D / m,
+        "gravity_loss_rate": g * sin_g,
+        "drag_loss_rate": -aero_along / m,
         "steering_loss_rate": T * (1 - cos_a) / m,
     }
     return _make("flat", states, controls, params, t, x, u, p, xdot, out)
@@ -200,7 +218,13 @@ def round_model(earth=None, atmosphere=None, drag_coefficient=0.0):
     r = safe_norm(r_vec, 1.0)
     up = r_vec / r
     h = r - earth.radius
-    v_rel = aero.relative_velocity(r_vec, v_vec, earth.rotation_rate)
+    wind = None
+    if atmosphere.wind:  # east/north wind in the local horizontal plane
+        east_n, north_n = atmosphere.wind_east_north(safe_norm(r_vec, 1.0) - earth.radius)
+        e_hat = ca.vertcat(-r_vec[1], r_vec[0], 0) / ca.sqrt(r_vec[0] ** 2 + r_vec[1] ** 2 + 1.0)
+        n_hat = ca.cross(r_vec / safe_norm(r_vec, 1.0), e_hat)
+        wind = east_n * e_hat + north_n * n_hat
+    v_rel = aero.relative_velocity(r_vec, v_vec, earth.rotation_rate, wind)
     v_air = safe_norm(v_rel, SPEED_EPS)
     e_rel = v_rel / v_air
     rho, q, mach, D = _drag_aero(atmosphere, cd_model, h, v_air, pn)

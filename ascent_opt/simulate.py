@@ -38,7 +38,8 @@ def model_for(problem: Problem, stage: int = 0) -> dynamics.Model:
     """The model Function set of ``problem`` with the aerodynamics of ``stage``."""
     cd = problem.vehicle.stages[stage].drag_coefficient
     if problem.model == "flat":
-        return dynamics.flat_model(problem.earth, problem.atmosphere, cd, problem.flat_gravity)
+        return dynamics.flat_model(problem.earth, problem.atmosphere, cd, problem.flat_gravity,
+                                   problem.site.azimuth if problem.atmosphere.wind else 90.0)
     return dynamics.round_model(problem.earth, problem.atmosphere, cd)
 
 
