@@ -273,11 +273,10 @@ def round_model(earth=None, atmosphere=None, drag_coefficient=0.0):
 
 def _make(kind, states, controls, params, t, x, u, p, xdot, out, extra=(), air_velocity=None):
     outputs = COMMON_OUTPUTS + tuple(extra)
-    f = ca.Function(
-        f"{kind}_eom",
-        [t, x, u, p],
-        [xdot] + [out[s.name] for s in outputs],
-        ["t", "x", "u", "p"],
-        ["xdot"] + list(names(outputs)),
-    )
+    # shared subexpressions (density, pressure and speed of sound all evaluate the
+    # atmosphere at the same h) computed once: fewer operations for every caller,
+    # and cheaper derivatives for the optimizer
+    exprs = ca.cse([xdot] + [ca.SX(out[s.name]) for s in outputs])
+    f = ca.Function(f"{kind}_eom", [t, x, u, p], exprs, ["t", "x", "u", "p"],
+                    ["xdot"] + list(names(outputs)))
     return Model(kind, states, controls, params, outputs, f, air_velocity)
