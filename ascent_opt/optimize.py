@@ -16,6 +16,7 @@ references and the simulated initial guess; the user never sees a scale.
 import math
 import time
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -29,7 +30,11 @@ from .solution import PhaseResult, Solution, SolveError
 from .targets import final_conditions, speed_altitude
 from .transcription import HermiteSimpson, Radau, Trapezoidal
 
-SYM = ca.SX
+#: Above this estimate of the symbolic Hessian's size (instructions of one point's
+#: Lagrangian Hessian times the number of collocation points) the NLP is built from MX
+#: with the model mapped over the points: derivatives are then built once per point
+#: (fast to build, slower per IPOPT iteration); below it, fully expanded SX is faster.
+MX_ABOVE = 6e5
 DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes"}
 
 
@@ -39,13 +44,14 @@ DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes"}
 class _Vars:
     """Decision variables, scaled: physical = scale * z (internal)."""
 
-    def __init__(self):
+    def __init__(self, sym=ca.SX):
+        self.sym = sym
         self.z, self.lb, self.ub, self.x0, self.s = [], [], [], [], []
 
     def add(self, shape, lb, ub, x0, scale):
         """New variables of ``shape``; bounds, guess and scale broadcast to it."""
         n = int(np.prod(shape))
-        z = SYM.sym(f"z{len(self.z)}", *shape)
+        z = self.sym.sym(f"z{len(self.z)}", *shape)
         scale = _fit(scale, shape)
         for arr, val in ((self.lb, lb), (self.ub, ub), (self.x0, x0)):
             arr.append((_fit(val, shape) / scale).ravel(order="F"))
@@ -187,6 +193,24 @@ def _controls(V, problem, model, ph, t_nodes, t_guess, u_guess):
     return ca.vertcat(eta, direction)
 
 
+def _symbol_type(problem, plan, methods):
+    """ca.SX or ca.MX for the decision variables, from the estimated Hessian size."""
+    size = sum(_point_hessian_size(sim.model_for(problem, ph.stage)) * len(m.points_tau)
+               for ph, m in zip(plan, methods, strict=True))
+    return ca.MX if size > MX_ABOVE else ca.SX
+
+
+@lru_cache(maxsize=64)
+def _point_hessian_size(model):
+    """Instructions of the Hessian of lambda . xdot + q at one point w.r.t. (x, u)."""
+    x, u = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu)
+    lam = ca.SX.sym("lam", model.nx)
+    res = model.f(t=0, x=x, u=u, p=ca.DM.ones(len(model.parameters)))
+    z = ca.vertcat(x, u)
+    hess = ca.hessian(ca.dot(lam, res["xdot"]) + res["dynamic_pressure"], z)[0]
+    return ca.Function("h", [x, u, lam], [hess]).n_instructions()
+
+
 def default_method(problem):
     """Hermite-Simpson on 100 intervals for the flat model; Radau, 8 segments of degree 4
     per phase, on the round Earth (smooth orbital phases favour high order)."""
@@ -219,7 +243,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     state_names = names(model.states)
     im = model.index("m")
     lim = problem.limits
-    V, C = _Vars(), _Cons()
+    V, C = _Vars(_symbol_type(problem, plan, methods)), _Cons()
     slacks = []  # (name, slack expr, scale, times, unit, weight, block) of elastic constraints
 
     def limit(name, expr, lb, ub, scale=1.0, times=None, unit=""):

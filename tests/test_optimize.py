@@ -27,6 +27,7 @@ import dataclasses
 import json
 import math
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -584,3 +585,22 @@ def test_hermite_simpson_with_midpoint_controls_matches_the_opti_peer():
     assert sol.success
     assert sol.objective == pytest.approx(5102.38, abs=0.02)
     assert sol.final_time == pytest.approx(285.75, abs=0.02)
+
+
+def test_sx_and_mx_builds_give_the_same_optimum(monkeypatch):
+    """The NLP is expanded SX for light models and MX over mapped points for heavy ones
+    (US76 + C_D table on many points); both forms of the same NLP reach the same optimum."""
+    from ascent_opt import optimize
+    from ascent_opt.phases import plan_phases
+
+    two_stage = load_problem("two_stage")
+    methods = optimize.per_phase(HermiteSimpson(100), len(plan_phases(two_stage)))
+    assert optimize._symbol_type(two_stage, plan_phases(two_stage), methods) is ca.MX
+    goddard = load_problem("goddard_cops")
+    one = (Trapezoidal(100),)
+    assert optimize._symbol_type(goddard, plan_phases(goddard), one) is ca.SX
+    sx = solve(goddard, Trapezoidal(100), resimulate=False)
+    monkeypatch.setattr(optimize, "MX_ABOVE", 0.0)
+    mx = solve(goddard, Trapezoidal(100), resimulate=False)
+    assert sx.iterations == mx.iterations
+    assert mx.objective == pytest.approx(sx.objective, rel=1e-10)
