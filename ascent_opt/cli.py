@@ -236,7 +236,7 @@ def _cmd_simulate(args) -> int:
     _check_suffix(args.out, (".json", ".csv"), "--out")
     _check_suffix(args.plot, ".png", "--plot")
     traj = simulate(problem)
-    doc = simulation_document(problem, traj, source)
+    doc = result_document(problem, traj, source)
     _write_out(args.out, doc, traj, problem, source)
     if args.plot is not None:
         from .plotting import dashboard
@@ -266,7 +266,7 @@ def _cmd_solve(args) -> int:
         raise _BadInput(f"--mesh-tolerance {args.mesh_tolerance}: must be positive")
     sol = solve(problem, method, args.steering, log_file=args.log, progress=args.progress,
                 mesh_tolerance=args.mesh_tolerance, ipopt=_ipopt(args))
-    doc = solution_document(problem, sol, source)
+    doc = result_document(problem, sol, source)
     _write_out(args.out, doc, sol if sol.resimulation is not None else None, problem, source)
     if args.plot is not None:
         from .plotting import dashboard
@@ -279,18 +279,6 @@ def _cmd_solve(args) -> int:
     else:
         print(format_solution(doc))
     return EXIT_OK if sol.success else EXIT_FAILED
-
-
-def solution_document(problem, sol, source=None):
-    """The ``solve --json`` document: the ``simulate`` keys plus objective, status,
-    iterations, timings and the re-simulation check (SI units)."""
-    doc = {"problem": problem.name, "description": problem.description,
-           "source": None if source is None else str(source)}
-    doc.update(sol.summary())
-    doc["losses"]["closure_error"] = sol.losses.closure_error
-    doc["units"] = SUMMARY_UNITS
-    doc["definition"] = to_dict(problem)
-    return doc
 
 
 def format_solution(doc):
@@ -514,18 +502,20 @@ def _dumps(doc):
     return json.dumps(_jsonable(doc), indent=2, allow_nan=False)
 
 
-def simulation_document(problem, traj, source=None):
-    """The ``simulate --json`` document: ``Trajectory.summary()`` plus provenance, SI units.
+def result_document(problem, result, source=None):
+    """The ``--json`` document of ``simulate`` (a Trajectory) or ``solve`` (a Solution):
+    the result's ``summary()`` plus provenance, SI units.
 
     Keys: ``problem`` (name), ``description``, ``source`` (the TOML path), every entry of
-    :meth:`ascent_opt.trajectory.Trajectory.summary` (``success``, ``final_time``,
-    ``final_mass``, ..., ``losses``, ``events``), ``units`` and ``definition`` (the whole
-    problem as a nested dict, infinite limits written as ``"inf"``).
+    the summary (``success``, ``final_time``, ``final_mass``, ..., ``losses``; a Solution
+    adds ``objective``, ``status``, ``iterations``, timings and the re-simulation check),
+    ``units`` and ``definition`` (the whole problem as a nested dict, infinite limits
+    written as ``"inf"``).
     """
     doc = {"problem": problem.name, "description": problem.description,
            "source": None if source is None else str(source)}
-    doc.update(traj.summary())
-    doc["losses"]["closure_error"] = traj.losses.closure_error
+    doc.update(result.summary())
+    doc["losses"]["closure_error"] = result.losses.closure_error
     doc["units"] = SUMMARY_UNITS
     doc["definition"] = to_dict(problem)
     return doc

@@ -142,15 +142,15 @@ def _cut(traj, plan):
         else:
             t1 = burnouts[ph.stage] if ph.stage < len(burnouts) else traj.time[-1]
         t1 = max(t1, t + 1e-3 * max(traj.time[-1], 1e-9))
-        out.append(_window(traj, t, t1, after_jump=ph.kick_after is False))
+        out.append(_window(traj, t, t1))
         t = t1
     return traj, out, t_po
 
 
-def _window(traj, t0, t1, after_jump=True):
+def _window(traj, t0, t1):
     """Times and state arrays of ``traj`` restricted to [t0, t1] (a guess for one phase)."""
     ts = traj.time
-    lo = np.searchsorted(ts, t0, side="right" if after_jump else "left") - 1
+    lo = np.searchsorted(ts, t0, side="right") - 1  # after a jump (kick) at t0
     lo = max(lo, 0)
     hi = min(np.searchsorted(ts, t1, side="right"), len(ts))
     idx = np.arange(lo, max(hi, lo + 1))
@@ -657,14 +657,9 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
             {n: val[f"PX{i}"][j] for j, n in enumerate(state_names)}, outputs, costates, ham))
     q = {k: float(val[k].ravel()[0]) for k in ("ideal_rate", "gravity_loss_rate",
                                                 "drag_loss_rate", "steering_loss_rate")}
-    x0 = sim.initial_state(problem)
+    v0_rel, rotation = sim.budget_start(problem)
     x_end = np.array([phases[-1].states[n][-1] for n in state_names])
-    if model.kind == "flat":
-        v0_rel, rotation, v_end = float(x0[0]), 0.0, float(x_end[0])
-    else:
-        v0_rel = float(np.linalg.norm(np.asarray(model.air_velocity(x0))))
-        rotation = float(np.linalg.norm(x0[3:6])) - v0_rel
-        v_end = float(np.linalg.norm(x_end[3:6]))
+    v_end = float(speed_altitude(problem, model, ca.DM(x_end))[0])
     losses = LossBudget(q["ideal_rate"], q["gravity_loss_rate"], q["drag_loss_rate"],
                         q["steering_loss_rate"], rotation, v_end - v0_rel)
     has_rise = any(p.ends_at_pitchover for p in plan)

@@ -5,10 +5,9 @@ problem can be written in Python or as a TOML file (:func:`load_problem`).
 """
 
 import math
+import tomllib
 from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
-
-import tomllib
 
 from .atmosphere import Atmosphere
 from .earth import Earth, LaunchSite

@@ -64,6 +64,17 @@ def state_scale(problem: Problem) -> np.ndarray:
     return np.array([r, r, r, v, v, v, m0])
 
 
+def budget_start(problem: Problem):
+    """``(initial Earth-relative speed, rotation)`` of the speed budget, m/s: the speed
+    change is counted from the first; on the round Earth the inertial speed the pad
+    already has, Omega (R + h) cos L, is the rotation term (0 on the flat Earth)."""
+    x0 = initial_state(problem)
+    if problem.model == "flat":
+        return float(x0[0]), 0.0
+    v0_rel = float(np.linalg.norm(np.asarray(model_for(problem).air_velocity(x0))))
+    return v0_rel, float(np.linalg.norm(x0[3:6])) - v0_rel
+
+
 def initial_state(problem: Problem) -> np.ndarray:
     """State vector at t = 0 (SI): the flat model's ``initial``, or at rest on the pad."""
     m0 = problem.vehicle.liftoff_mass
@@ -495,15 +506,8 @@ def _trajectory(fl, ended):
     series = {k: np.concatenate([c[1][k] for c in fl.chunks]) for k in keys}
     phase = np.concatenate([np.full(len(c[0]), i) for i, c in enumerate(fl.chunks)])
     problem = fl.problem
-    x0 = initial_state(problem)
-    if problem.model == "flat":
-        speed = series["V"]
-        v0_rel = speed[0]
-        rotation = 0.0
-    else:
-        speed = series["speed"]
-        v0_rel = float(np.linalg.norm(np.asarray(model_for(problem).air_velocity(x0))))
-        rotation = float(np.linalg.norm(x0[3:6])) - v0_rel
+    speed = series["V"] if problem.model == "flat" else series["speed"]
+    v0_rel, rotation = budget_start(problem)
     loss = fl.loss
     budget = LossBudget(
         ideal=float(loss[0]),

@@ -70,10 +70,6 @@ class _Mesh:
     def uniform(self):
         return bool(np.allclose(self.widths, self.widths[0], rtol=1e-12, atol=0))
 
-    def interval_of(self, tau):
-        """Index of the interval holding each tau."""
-        return np.clip(np.searchsorted(self.breaks, tau, side="right") - 1, 0, self.count - 1)
-
     def refined(self, split):
         """A copy with each interval in ``split`` (indices) cut in two."""
         mids = 0.5 * (self.breaks[:-1] + self.breaks[1:])[np.asarray(sorted(set(split)), int)]
