@@ -35,12 +35,10 @@ Prints a table and the ratios; writes no files.
 
 import argparse
 import gc
-import json
 import math
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -52,6 +50,7 @@ if str(ROOT) not in sys.path:  # benchmark the working tree's package
     sys.path.insert(0, str(ROOT))
 
 import casadi  # noqa: E402
+from peer_runs import run_process  # noqa: E402
 
 from ascent_opt import HermiteSimpson, Radau, load_problem, solve  # noqa: E402
 
@@ -111,41 +110,6 @@ def run_ours(problem, make_method):
             "success": sol.success, "status": sol.status}
 
 
-def _last_json(text):
-    """The JSON document on stdout: all of it (the CLI's, indented) or its last JSON line."""
-    try:
-        doc = json.loads(text)
-        if isinstance(doc, dict):
-            return doc
-    except json.JSONDecodeError:
-        pass
-    for line in reversed(text.splitlines()):
-        line = line.strip()
-        if line.startswith("{"):
-            try:
-                return json.loads(line)
-            except json.JSONDecodeError:
-                continue
-    return None
-
-
-def run_process(cmd, cwd, timeout, env=None):
-    """Run ``cmd``; return ``(json document or None, wall s, error or None)``."""
-    full_env = dict(os.environ, **(env or {}))
-    t0 = time.perf_counter()
-    try:
-        p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout,
-                           env=full_env, check=False)
-    except subprocess.TimeoutExpired:
-        return None, time.perf_counter() - t0, f"timed out after {timeout:.0f} s"
-    wall = time.perf_counter() - t0
-    doc = _last_json(p.stdout)
-    if doc is None:
-        tail = "\n    ".join(p.stderr.strip().splitlines()[-12:]) or "(stderr empty)"
-        return None, wall, f"exit {p.returncode}, no JSON on stdout; stderr tail:\n    {tail}"
-    return doc, wall, None
-
-
 def run_cli(timeout):
     doc, wall, err = run_process([sys.executable, "-m", "ascent_opt", *CLI_ARGS], ROOT, timeout)
     if doc is None:
@@ -163,7 +127,7 @@ def peer_python(tool):
 def run_peer(tool, workdir, timeout):
     args, env = PEER_CMDS[tool]
     cmd = [str(peer_python(tool)), str(PEERS_DIR / args[0]), *args[1:]]
-    doc, wall, err = run_process(cmd, workdir, timeout, env)
+    doc, wall, err = run_process(cmd, workdir, timeout, env, stderr_lines=12)
     if doc is None:
         return None, err
     if tool == "yapss":

@@ -42,7 +42,6 @@ Run: ``python benchmarks/bench_optimize.py [--quick] [--peers casadi,rockit,dymo
 
 import argparse
 import gc
-import json
 import math
 import os
 import platform
@@ -59,6 +58,7 @@ if str(ROOT) not in sys.path:  # benchmark the working tree's package
     sys.path.insert(0, str(ROOT))
 
 import casadi  # noqa: E402
+from peer_runs import TIMED_OUT, run_process  # noqa: E402
 
 from ascent_opt import HermiteSimpson, Trapezoidal, load_problem, solve  # noqa: E402
 
@@ -74,7 +74,6 @@ IMPORT_CMD = ("import time; t = time.perf_counter(); import casadi, numpy; "
               "print(time.perf_counter() - t)")
 OURS = "ascent_opt"
 OURS_CLI = "ascent_opt CLI"
-TIMED_OUT = "timed out after"
 #: dymos mesh sizes run by default when it falls back to SLSQP (N=100: 2-30 min, N=400: hours)
 SLSQP_MAX_NODES = 100
 
@@ -151,41 +150,6 @@ def run_ours(problem, kind, nodes):
             "tf": sol.final_time, "iterations": sol.iterations, "success": sol.success}
 
 
-def _last_json(text):
-    """The JSON document printed on stdout: all of it (the CLI's, indented) or the last
-    JSON line (the peers' one line after any other output)."""
-    try:
-        doc = json.loads(text)
-        if isinstance(doc, dict):
-            return doc
-    except json.JSONDecodeError:
-        pass
-    for line in reversed(text.splitlines()):
-        line = line.strip()
-        if line.startswith("{"):
-            try:
-                return json.loads(line)
-            except json.JSONDecodeError:
-                continue
-    return None
-
-
-def run_process(cmd, cwd, timeout, env=None):
-    """Run ``cmd``; return ``(json document or None, wall s, error or None)``."""
-    t0 = time.perf_counter()
-    try:
-        p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout,
-                           check=False, env=env)
-    except subprocess.TimeoutExpired:
-        return None, time.perf_counter() - t0, f"{TIMED_OUT} {timeout:.0f} s"
-    wall = time.perf_counter() - t0
-    doc = _last_json(p.stdout)
-    if doc is None:
-        tail = (p.stderr.strip().splitlines() or ["(stderr empty)"])[-1]
-        return None, wall, f"exit {p.returncode}, no JSON: {tail[:200]}"
-    return doc, wall, None
-
-
 def run_cli(problem, kind, nodes, timeout):
     cmd = [sys.executable, "-m", "ascent_opt", "solve", problem, "--method", kind,
            "--nodes", str(nodes), "--json"]
@@ -207,7 +171,7 @@ def run_peer(tool, problem, n, workdir, timeout):
     script = PEERS_DIR / f"{SCRIPT_PREFIX[problem]}_{tool}.py"
     env = None
     if tool == "dymos":  # its temporary run directory inside ours: removed after a time-out
-        env = dict(os.environ, TMPDIR=str(workdir))
+        env = {"TMPDIR": str(workdir)}
     doc, wall, err = run_process([str(peer_python(tool)), str(script), str(n)], workdir, timeout,
                                  env)
     if doc is None:
