@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from . import simulate as sim
+from .dynamics import LOSS_RATES
 from .earth import launch_azimuth
 from .phases import PhasePlan, plan_phases
 from .problem import Problem, parse_objective
@@ -99,7 +100,8 @@ class _Built:
     extract_names: list
     obj_scale: float
     obj_sign: float
-    defect_blocks: list  # (phase index, slice into g, state scale)
+    defect_blocks: list  # (phase index, slice into g, state scale, collocated state rows)
+    weights: list  # per phase: quadrature weights of the points over tau in [0, 1]
     slacks: list = field(default_factory=list)  # elastic builds only
 
 
@@ -211,6 +213,72 @@ def _point_hessian_size(model):
     return ca.Function("h", [x, u, lam], [hess]).n_instructions()
 
 
+@lru_cache(maxsize=128)
+def _point_function(model, p, outputs, held=()):
+    """``model.f`` at one point, ``(x, u) -> (xdot, *outputs)``: the function the
+    transcription maps over its points. The stage parameters ``p`` (tuple) and the
+    ``held`` states (``(index, value)`` pairs) are folded in as constants; ``x`` and
+    ``xdot`` are the other states; only the named outputs are computed."""
+    held = dict(held)
+    free = [j for j in range(model.nx) if j not in held]
+    x, u = ca.SX.sym("x", len(free)), ca.SX.sym("u", model.nu)
+    res = model.f(t=0, x=_embed(x, free, held, model.nx), u=u, p=ca.DM(p))
+    exprs = ca.cse([res["xdot"][free]] + [res[k] for k in outputs])
+    return ca.Function("point", [x, u], exprs, ["x", "u"], ["xdot", *outputs])
+
+
+def _held_states(problem, model, ph, x_init):
+    """States a phase holds at their initial values, ``{index: value}``: in a vertical
+    phase of the flat model the flight-path angle (and, flying straight up, the range).
+    They are constants of the phase, not decision variables."""
+    if model.kind != "flat" or not ph.vertical:
+        return {}
+    ig, ir = model.index("gamma"), model.index("range")
+    held = {ig: float(x_init[ig])}
+    if problem.initial.flight_path_angle == 90.0:
+        held[ir] = float(x_init[ir])
+    return held
+
+
+def _embed(X, free, held, nx):
+    """The full state matrix from the rows ``free`` of ``X`` and the ``held`` constants."""
+    if not held:
+        return X
+    rows, k = [], 0
+    for j in range(nx):
+        if j in held:
+            rows.append(ca.DM.ones(1, X.shape[1]) * held[j])
+        else:
+            rows.append(X[k, :])
+            k += 1
+    return ca.vertcat(*rows)
+
+
+def _unit_directions(us, flat):
+    """Controls at the points with the round model's thrust direction renormalized
+    (Hermite-Simpson midpoints average two unit vectors)."""
+    if flat:
+        return us
+    norm = ca.sqrt(ca.sum1(us[1:4, :] ** 2))
+    return ca.vertcat(us[0, :], us[1:4, :] / ca.repmat(norm, 3, 1))
+
+
+def _nlp_outputs(problem, plan, objective):
+    """Names of the model outputs the NLP needs at its points: the path limits in force
+    and, for objectives that integrate them, the loss rates."""
+    lim = problem.limits
+    out = [k for k, v in (("dynamic_pressure", lim.max_dynamic_pressure),
+                          ("load_factor", lim.max_load_factor),
+                          ("load_factor_axial", lim.max_axial_load_factor)) if math.isfinite(v)]
+    if math.isfinite(lim.max_q_alpha) and any(ph.steer for ph in plan):
+        out.append("q_alpha")
+    if problem.model == "round":
+        out.append("altitude")
+    if objective is not None or parse_objective(problem.objective)[1] == "total_loss":
+        out.extend(LOSS_RATES)
+    return tuple(out)
+
+
 def default_method(problem):
     """Hermite-Simpson on 100 intervals for the flat model; Radau, 8 segments of degree 4
     per phase, on the round Earth (smooth orbital phases favour high order)."""
@@ -244,6 +312,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     im = model.index("m")
     lim = problem.limits
     V, C = _Vars(_symbol_type(problem, plan, methods)), _Cons()
+    needed = _nlp_outputs(problem, plan, objective)
     slacks = []  # (name, slack expr, scale, times, unit, weight, block) of elastic constraints
 
     def limit(name, expr, lb, ub, scale=1.0, times=None, unit=""):
@@ -268,6 +337,9 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         x_all = np.vstack([traj[n] for n in state_names])
         scale = np.maximum(np.max(np.abs(x_all), axis=1), 1e-2 * phys)
         scale[model.index("gamma")] = 1.0
+        for name, value in (("h", problem.target.altitude), ("V", problem.target.speed)):
+            if value is not None:  # the guess may fall short of the target
+                scale[model.index(name)] = max(scale[model.index(name)], np.max(np.abs(value)))
     else:  # canonical: Earth radius, circular speed, lift-off mass
         scale = phys
     t_total_guess = max(traj.time[-1], 1e-9)
@@ -289,8 +361,8 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     t_start = 0.0
     prev_end = None
     results_meta = []
-    quad_terms = {k: 0 for k in ("ideal_rate", "gravity_loss_rate", "drag_loss_rate",
-                                 "steering_loss_rate")}
+    embedded = []  # per phase: the states at the points, held states filled in
+    quad_terms = {k: 0 for k in LOSS_RATES}  # loss integrals, when the objective needs them
     defect_blocks = []
     dur_total = 0
     for i, ph in enumerate(plan):
@@ -307,25 +379,26 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         t_guess = tr_t[0] + tau_x * (tr_t[-1] - tr_t[0])
         xg = np.vstack([np.interp(t_guess, tr_t, traj[n][idx]) for n in state_names])
         lbx, ubx = _state_bounds(problem, model, ph)
-        X = V.add((nx, len(tau_x)), lbx[:, None], ubx[:, None],
-                  np.clip(xg, lbx[:, None], ubx[:, None]), scale[:, None])
+        held = _held_states(problem, model, ph, x_init)
+        free = [j for j in range(nx) if j not in held]
+        X_free = V.add((len(free), len(tau_x)), lbx[free, None], ubx[free, None],
+                       np.clip(xg[free], lbx[free, None], ubx[free, None]), scale[free, None])
+        X = _embed(X_free, free, held, nx)
         U = _controls(V, problem, model, ph, tr_t[0] + tau_u * (tr_t[-1] - tr_t[0]), tr_t,
                       {n: traj[n][idx] for n in names(model.controls)})
         if not flat and ph.steer:  # a unit thrust direction at every control node
             C.add(f"thrust direction norm ({ph.name})", ca.sum1(U[1:4, :] ** 2) - 1, 0.0, 0.0)
         t0_phase = t_start
 
-        def evaluate(xs, us, _p=p, _mdl=mdl):
-            n = xs.shape[1]
-            if not flat:  # HS midpoints average two unit vectors: renormalize
-                us = ca.vertcat(us[0, :], us[1:4, :] / ca.repmat(
-                    ca.sqrt(ca.sum1(us[1:4, :] ** 2)), 3, 1))
-            res = _mdl.f.map(n)(ca.DM.zeros(1, n), xs, us, ca.repmat(ca.DM(_p), 1, n))
-            return dict(zip(_mdl.f.name_out(), res, strict=True))
+        point = _point_function(mdl, tuple(p), needed, tuple(sorted(held.items())))
 
-        disc = method.discretize(X, U, T, evaluate)
-        C.add(f"dynamics ({ph.name})", disc.defects / ca.DM(scale), 0.0, 0.0)
-        defect_blocks.append((i, C.blocks[-1][1], scale))
+        def evaluate(xs, us, _fn=point):
+            res = _fn.map(xs.shape[1]).call([xs, _unit_directions(us, flat)])
+            return dict(zip(_fn.name_out(), res, strict=True))
+
+        disc = method.discretize(X_free, U, T, evaluate)
+        C.add(f"dynamics ({ph.name})", disc.defects / ca.DM(scale[free]), 0.0, 0.0)
+        defect_blocks.append((i, C.blocks[-1][1], scale, free))
         t_pts = t0_phase + disc.points_tau * T
         for out_name, limit_value, label, unit, unit_scale in (
             ("dynamic_pressure", lim.max_dynamic_pressure, "q exceeds max_dynamic_pressure",
@@ -343,12 +416,13 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         if not flat:
             C.add("altitude below the surface", disc.rates["altitude"] / phys[0], 0.0, np.inf,
                   scale=phys[0], times=t_pts, unit="m")
-        for k in quad_terms:
-            quad_terms[k] = quad_terms[k] + T * ca.mtimes(disc.rates[k], ca.DM(disc.weights))
+        if LOSS_RATES[0] in needed:
+            for k in quad_terms:
+                quad_terms[k] = quad_terms[k] + T * ca.mtimes(disc.rates[k], ca.DM(disc.weights))
         # linkage
         x_first, x_last = X[:, 0], X[:, -1]
         if prev_end is None:
-            C.add("initial state", (x_first - x_init) / scale, 0.0, 0.0)
+            C.add("initial state", (X_free[:, 0] - x_init[free]) / scale[free], 0.0, 0.0)
         else:
             prev_ph, prev_x = plan[i - 1], prev_end
             jump = ca.DM.zeros(nx)
@@ -365,6 +439,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
             C.add(f"burn-out mass ({ph.name})", (x_last[im] - ph.end_mass) / scale[im], 0.0, 0.0)
         prev_end = x_last
         results_meta.append((ph, X, U, T, disc, t0_phase))
+        embedded.append(_embed(disc.points_x, free, held, nx))
         t_start = t_start + T
         dur_total = dur_total + T
 
@@ -406,23 +481,20 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     slacks = [sl + (ca.Function("slack", [z], [sl[1]]),) for sl in slacks]
     extract_items = {"objective": quantity, "v_po": v_po if v_po is not None else 0,
                      "delta": delta if delta is not None else 0}
-    for k, v in quad_terms.items():
-        extract_items[k] = v
     for i, (_ph, X, U, T, disc, t0) in enumerate(results_meta):
         extract_items[f"X{i}"] = X
         extract_items[f"U{i}"] = U
         extract_items[f"T{i}"] = T
         extract_items[f"t0{i}"] = t0
-        extract_items[f"PX{i}"] = disc.points_x
-        for k, v in disc.rates.items():
-            if k != "xdot":
-                extract_items[f"R{i}:{k}"] = v
+        extract_items[f"PX{i}"] = embedded[i]
+        extract_items[f"PU{i}"] = disc.points_u
     keys = list(extract_items)
     extract = ca.Function("extract", [z], [ca.DM(v) if isinstance(v, (int, float)) else v
                                            for v in extract_items.values()], ["z"], keys)
     g = ca.vertcat(*C.g)
     built = _Built({"x": z, "f": J, "g": g}, lbx, ubx, x0, np.concatenate(C.lb),
-                   np.concatenate(C.ub), C, extract, keys, qscale, sign, defect_blocks, slacks)
+                   np.concatenate(C.ub), C, extract, keys, qscale, sign, defect_blocks,
+                   [m[4].weights for m in results_meta], slacks)
     return built, plan, traj
 
 
@@ -632,6 +704,7 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
     control_names = names(model.controls)
     lam = np.asarray(res["lam_g"]).ravel()
     phases = []
+    q = dict.fromkeys(LOSS_RATES, 0.0)  # loss integrals over the phases, m/s
     methods = per_phase(method, len(plan))
     for i, ph in enumerate(plan):
         method = methods[i]
@@ -639,24 +712,25 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
         t0 = float(val[f"t0{i}"].ravel()[0])
         X, U = val[f"X{i}"], val[f"U{i}"]
         t_pts = t0 + method.points_tau * T
-        outputs = {k.split(":", 1)[1]: val[k].ravel() for k in built.extract_names
-                   if k.startswith(f"R{i}:")}
+        rates = _point_outputs(problem, ph, val[f"PX{i}"], val[f"PU{i}"])
+        outputs = {k: v for k, v in rates.items() if k != "xdot"}
+        for k in LOSS_RATES:
+            q[k] += T * float(outputs[k] @ built.weights[i])
         costates = ham = None
         if isinstance(method, Radau):
-            _, sl, scale = built.defect_blocks[i]
-            nu = lam[sl].reshape(model.nx, -1, order="F")
+            _, sl, scale, free = built.defect_blocks[i]
+            nu = lam[sl].reshape(len(free), -1, order="F")
             w = np.tile(method._B, method.segments)
             # lambda_i = nu_i / (scale w_i) in objective units; J was divided by obj_scale
-            lam_phys = -nu / (scale[:, None] * w[None, :]) * built.obj_scale * built.obj_sign
+            lam_phys = np.full((model.nx, nu.shape[1]), np.nan)  # held states: none
+            lam_phys[free] = (-nu / (scale[free, None] * w[None, :]) * built.obj_scale
+                              * built.obj_sign)
             costates = {n: lam_phys[j] for j, n in enumerate(state_names)}
-            xdot = np.asarray(_xdot(problem, ph, val[f"PX{i}"], U))  # Radau: U at the points
-            ham = np.sum(lam_phys * xdot, axis=0)
+            ham = np.sum(lam_phys[free] * rates["xdot"][free], axis=0)
         phases.append(PhaseResult(
             ph.name, t0 + method.state_tau * T, {n: X[j] for j, n in enumerate(state_names)},
             t0 + method.control_tau * T, {n: U[j] for j, n in enumerate(control_names)}, t_pts,
             {n: val[f"PX{i}"][j] for j, n in enumerate(state_names)}, outputs, costates, ham))
-    q = {k: float(val[k].ravel()[0]) for k in ("ideal_rate", "gravity_loss_rate",
-                                                "drag_loss_rate", "steering_loss_rate")}
     v0_rel, rotation = sim.budget_start(problem)
     x_end = np.array([phases[-1].states[n][-1] for n in state_names])
     v_end = float(speed_altitude(problem, model, ca.DM(x_end))[0])
@@ -673,11 +747,15 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
         losses, diagnosis, raw={"z": z, "lam_g": lam})
 
 
-def _xdot(problem, ph, X, U):
+def _point_outputs(problem, ph, X, U):
+    """Every model output (and ``xdot``) at a phase's points, numpy rows by name."""
     mdl = sim.model_for(problem, ph.stage)
     p = sim.stage_parameters(problem, ph.stage, ph.vertical)
     n = X.shape[1]
-    return mdl.f.map(n)(np.zeros((1, n)), X, U, np.tile(p[:, None], (1, n)))[0]
+    U = np.asarray(_unit_directions(ca.DM(U), problem.model == "flat"))
+    res = mdl.f.map(n).call([np.zeros((1, n)), X, U, np.tile(p[:, None], (1, n))])
+    return {k: np.asarray(v).ravel() if k != "xdot" else np.asarray(v)
+            for k, v in zip(mdl.f.name_out(), res, strict=True)}
 
 
 def _diagnose(built, g, z):
