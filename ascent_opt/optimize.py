@@ -31,12 +31,10 @@ from .solution import PhaseResult, Solution, SolveError
 from .targets import final_conditions, speed_altitude
 from .transcription import HermiteSimpson, Radau, Trapezoidal
 
-#: Above this estimate of the symbolic Hessian's size (instructions of one point's
-#: Lagrangian Hessian times the number of collocation points) the NLP is built from MX
-#: with the model mapped over the points: derivatives are then built once per point
-#: (fast to build, slower per IPOPT iteration); below it, fully expanded SX is faster.
-MX_ABOVE = 6e5
-DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes"}
+#: IPOPT defaults. The adaptive barrier update takes 17-33 iterations on the bundled
+#: problems where the monotone one takes 21-108, depending on the initial guess.
+DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes",
+                 "mu_strategy": "adaptive"}
 
 
 # ---------------------------------------------------------------- NLP assembly
@@ -195,24 +193,6 @@ def _controls(V, problem, model, ph, t_nodes, t_guess, u_guess):
     return ca.vertcat(eta, direction)
 
 
-def _symbol_type(problem, plan, methods):
-    """ca.SX or ca.MX for the decision variables, from the estimated Hessian size."""
-    size = sum(_point_hessian_size(sim.model_for(problem, ph.stage)) * len(m.points_tau)
-               for ph, m in zip(plan, methods, strict=True))
-    return ca.MX if size > MX_ABOVE else ca.SX
-
-
-@lru_cache(maxsize=64)
-def _point_hessian_size(model):
-    """Instructions of the Hessian of lambda . xdot + q at one point w.r.t. (x, u)."""
-    x, u = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu)
-    lam = ca.SX.sym("lam", model.nx)
-    res = model.f(t=0, x=x, u=u, p=ca.DM.ones(len(model.parameters)))
-    z = ca.vertcat(x, u)
-    hess = ca.hessian(ca.dot(lam, res["xdot"]) + res["dynamic_pressure"], z)[0]
-    return ca.Function("h", [x, u, lam], [hess]).n_instructions()
-
-
 @lru_cache(maxsize=128)
 def _point_function(model, p, outputs, held=()):
     """``model.f`` at one point, ``(x, u) -> (xdot, *outputs)``: the function the
@@ -294,13 +274,17 @@ def per_phase(method, n):
     return (method,) * n
 
 
-def build(problem: Problem, method, steering=None, guess=None, elastic=False, objective=None):
+def build(problem: Problem, method, steering=None, guess=None, elastic=False, objective=None,
+          expand=False):
     """Assemble the NLP (no solve). Returns the internal build and its plan.
 
     ``elastic=True`` gives every path limit and target a non-negative slack and
     minimizes the slacks instead: the least violation of an infeasible problem,
     read back by :func:`_diagnose` as named physical violations. ``objective`` is a
     callable of the final quantities (see :func:`solve`) replacing ``problem.objective``.
+    The NLP is MX with the point function mapped over the points (derivatives built
+    once per point); ``expand=True`` makes it SX, expanded point by point (see
+    :func:`solve`).
     """
     steering = steering or problem.steering
     plan = plan_phases(problem, steering)
@@ -311,7 +295,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     state_names = names(model.states)
     im = model.index("m")
     lim = problem.limits
-    V, C = _Vars(_symbol_type(problem, plan, methods)), _Cons()
+    V, C = _Vars(ca.SX if expand else ca.MX), _Cons()
     needed = _nlp_outputs(problem, plan, objective)
     slacks = []  # (name, slack expr, scale, times, unit, weight, block) of elastic constraints
 
@@ -500,7 +484,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
 
 def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt=None,
           warm_start=None, continuation="auto", mesh_tolerance=None, max_refinements=6,
-          raise_on_failure=False, resimulate=True, log_file=None, progress=None):
+          raise_on_failure=False, resimulate=True, log_file=None, progress=None, expand=False):
     """Solve the optimal ascent of ``problem``.
 
     Parameters
@@ -535,6 +519,10 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
     progress : bool or callable
         ``True`` prints each IPOPT iteration (objective, infeasibility) on stderr; a
         callable receives ``(iteration, objective, infeasibility)``.
+    expand : bool
+        Build the NLP from expanded SX instead of MX over mapped points: several
+        times slower to build, about twice as fast per IPOPT iteration; pays off only
+        for solves of hundreds of iterations.
 
     Returns
     -------
@@ -543,7 +531,8 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
     """
     method = method or default_method(problem)
     steering = steering or problem.steering
-    kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "progress": progress}
+    kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "progress": progress,
+          "expand": expand}
     if steering == "free" and warm_start is None and continuation == "always":
         warm_start = solve(problem, method, "gravity_turn", continuation="never", **kw)
         if not warm_start.success:
@@ -660,11 +649,12 @@ class _Progress(ca.Callback):
 
 
 def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, log_file=None,
-                objective=None, guess=None, progress=None):
+                objective=None, guess=None, progress=None, expand=False):
     t0 = time.perf_counter()
     if warm_start is not None:
         guess = _guess_from_solution(problem, warm_start, steering)
-    built, plan, traj = build(problem, method, steering, guess, objective=objective)
+    built, plan, traj = build(problem, method, steering, guess, objective=objective,
+                              expand=expand)
     opts = dict(DEFAULT_IPOPT)
     if log_file:
         opts.update({"output_file": str(log_file), "file_print_level": 5})
@@ -686,7 +676,7 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
     sol = _solution(problem, method, steering, plan, built, res, status, success,
                     int(stats.get("iter_count", -1)), build_s, solve_s)
     if not success:
-        found = _elastic_diagnosis(problem, method, steering, opts)
+        found = _elastic_diagnosis(problem, method, steering, opts, expand)
         if found:
             sol = replace(sol, diagnosis=found)
     return _with_resimulation(sol) if resimulate and success else sol
@@ -782,11 +772,11 @@ def _diagnose(built, g, z):
     return tuple(msg for _, msg in out[:5])
 
 
-def _elastic_diagnosis(problem, method, steering, opts):
+def _elastic_diagnosis(problem, method, steering, opts, expand=False):
     """Least-violation re-solve: the path limits and targets that cannot hold, by how much
     and when, e.g. ``q exceeds max_dynamic_pressure by 18 kPa between t = 55 s and 80 s``.
     Empty if the elastic problem does not converge either."""
-    built, _, _ = build(problem, method, steering, elastic=True)
+    built, _, _ = build(problem, method, steering, elastic=True, expand=expand)
     opts = {**opts, "max_iter": min(int(opts.get("max_iter", 500)), 500)}
     solver = ca.nlpsol("elastic", "ipopt", built.nlp, {"ipopt": opts, "print_time": False,
                                                          "error_on_fail": False})

@@ -76,7 +76,8 @@ def test_candidates_rank_as_restrictions(result, problem):
     assert free.max_q == pytest.approx(40e3, rel=1e-5)  # the q limit is active
     assert free.pitchover_angle is None and free.losses["steering"] > 10.0
     assert best.losses["steering"] == 0.0 and hand.losses["steering"] == 0.0
-    assert 250.0 < best.pitchover_speed <= 300.0 + 1e-6  # at or near its upper bound
+    # at or near its upper bound (IPOPT relaxes bounds by 1e-8 of the scaled variable)
+    assert 250.0 < best.pitchover_speed <= 300.0 + 1e-4
     assert 5.0 < best.pitchover_angle < 20.0
     assert (hand.pitchover_speed, hand.pitchover_angle) == pytest.approx(HAND, abs=1e-6)
 

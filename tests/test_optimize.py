@@ -587,20 +587,33 @@ def test_hermite_simpson_with_midpoint_controls_matches_the_opti_peer():
     assert sol.final_time == pytest.approx(285.75, abs=0.02)
 
 
-def test_sx_and_mx_builds_give_the_same_optimum(monkeypatch):
-    """The NLP is expanded SX for light models and MX over mapped points for heavy ones
-    (US76 + C_D table on many points); both forms of the same NLP reach the same optimum."""
+def test_mx_and_expanded_sx_builds_give_the_same_optimum():
+    """The NLP is MX over mapped points by default, expanded SX with ``expand=True``:
+    the same NLP, so the same iterates and optimum."""
     from ascent_opt import optimize
-    from ascent_opt.phases import plan_phases
 
-    two_stage = load_problem("two_stage")
-    methods = optimize.per_phase(HermiteSimpson(100), len(plan_phases(two_stage)))
-    assert optimize._symbol_type(two_stage, plan_phases(two_stage), methods) is ca.MX
     goddard = load_problem("goddard_cops")
-    one = (Trapezoidal(100),)
-    assert optimize._symbol_type(goddard, plan_phases(goddard), one) is ca.SX
-    sx = solve(goddard, Trapezoidal(100), resimulate=False)
-    monkeypatch.setattr(optimize, "MX_ABOVE", 0.0)
+    assert isinstance(optimize.build(goddard, Trapezoidal(20))[0].nlp["x"], ca.MX)
+    assert isinstance(optimize.build(goddard, Trapezoidal(20), expand=True)[0].nlp["x"], ca.SX)
     mx = solve(goddard, Trapezoidal(100), resimulate=False)
+    sx = solve(goddard, Trapezoidal(100), resimulate=False, expand=True)
+    assert mx.success and sx.success
     assert sx.iterations == mx.iterations
     assert mx.objective == pytest.approx(sx.objective, rel=1e-10)
+
+
+def test_vertical_phase_holds_gamma_and_range_as_constants():
+    """A vertical phase collocates (V, h, m) only: gamma and range are constants of the
+    phase, not decision variables, yet the solution reports all five states."""
+    from ascent_opt import optimize
+
+    goddard = load_problem("goddard_cops")
+    n = 50
+    built = optimize.build(goddard, Trapezoidal(n))[0]
+    assert built.nlp["x"].numel() == 4 * (n + 1) + 1  # V, h, m, throttle per node; T
+    assert built.nlp["g"].numel() == 3 * n + 3 + 1  # defects, initial state, end mass
+    sol = solve(goddard, Trapezoidal(n), resimulate=False)
+    states = sol.phases[0].states
+    assert set(states) == {"V", "gamma", "h", "range", "m"}
+    assert np.all(states["gamma"] == pytest.approx(math.pi / 2, abs=1e-15))
+    assert np.all(states["range"] == 0.0)
