@@ -41,16 +41,15 @@ DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes",
 
 
 class _Vars:
-    """Decision variables, scaled: physical = scale * z (internal)."""
+    """Decision variables (MX), scaled: physical = scale * z (internal)."""
 
-    def __init__(self, sym=ca.SX):
-        self.sym = sym
+    def __init__(self):
         self.z, self.lb, self.ub, self.x0, self.s = [], [], [], [], []
 
     def add(self, shape, lb, ub, x0, scale):
         """New variables of ``shape``; bounds, guess and scale broadcast to it."""
         n = int(np.prod(shape))
-        z = self.sym.sym(f"z{len(self.z)}", *shape)
+        z = ca.MX.sym(f"z{len(self.z)}", *shape)
         scale = _fit(scale, shape)
         for arr, val in ((self.lb, lb), (self.ub, ub), (self.x0, x0)):
             arr.append((_fit(val, shape) / scale).ravel(order="F"))
@@ -207,6 +206,35 @@ def _point_function(model, p, outputs, held=()):
     return ca.Function("point", [x, u], exprs, ["x", "u"], ["xdot", *outputs])
 
 
+def _columnwise(fn, args):
+    """``fn`` (an SX Function of column vectors) applied to every column of the MX
+    matrices ``args``, as one elementwise MX operation per SX instruction on whole rows.
+
+    The same result as ``fn.map(n)``, but the graph holds a few hundred vector
+    operations instead of n calls, which is what makes MX derivatives cheap (the form of
+    a hand-written vectorized transcription)."""
+    n = args[0].shape[1]
+    work = {}
+    outs = [[ca.MX.zeros(1, n)] * fn.size1_out(i) for i in range(fn.n_out())]
+    in_rows = [fn.sparsity_in(i).row() for i in range(fn.n_in())]
+    out_rows = [fn.sparsity_out(i).row() for i in range(fn.n_out())]
+    for k in range(fn.n_instructions()):
+        op, ins, out = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
+        if op == ca.OP_INPUT:  # ins: (input, nonzero)
+            work[out[0]] = args[ins[0]][in_rows[ins[0]][ins[1]], :]
+        elif op == ca.OP_OUTPUT:  # out: (output, nonzero)
+            value = work[ins[0]]
+            value = value if value.shape[1] == n else ca.repmat(value, 1, n)
+            outs[out[0]][out_rows[out[0]][out[1]]] = value
+        elif op == ca.OP_CONST:
+            work[out[0]] = ca.MX(fn.instruction_constant(k))
+        elif len(ins) == 1:
+            work[out[0]] = ca.MX.unary(op, work[ins[0]])
+        else:
+            work[out[0]] = ca.MX.binary(op, work[ins[0]], work[ins[1]])
+    return [ca.vertcat(*rows) for rows in outs]
+
+
 def _held_states(problem, model, ph, x_init):
     """States a phase holds at their initial values, ``{index: value}``: in a vertical
     phase of the flat model the flight-path angle (and, flying straight up, the range).
@@ -274,17 +302,16 @@ def per_phase(method, n):
     return (method,) * n
 
 
-def build(problem: Problem, method, steering=None, guess=None, elastic=False, objective=None,
-          expand=False):
+def build(problem: Problem, method, steering=None, guess=None, elastic=False, objective=None):
     """Assemble the NLP (no solve). Returns the internal build and its plan.
 
     ``elastic=True`` gives every path limit and target a non-negative slack and
     minimizes the slacks instead: the least violation of an infeasible problem,
     read back by :func:`_diagnose` as named physical violations. ``objective`` is a
     callable of the final quantities (see :func:`solve`) replacing ``problem.objective``.
-    The NLP is MX with the point function mapped over the points (derivatives built
-    once per point); ``expand=True`` makes it SX, expanded point by point (see
-    :func:`solve`).
+    The NLP is MX: the model at all points of a phase is one elementwise operation per
+    instruction of the point function (:func:`_columnwise`), as in a hand-vectorized
+    transcription, so derivatives are cheap to build and to evaluate.
     """
     steering = steering or problem.steering
     plan = plan_phases(problem, steering)
@@ -295,7 +322,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     state_names = names(model.states)
     im = model.index("m")
     lim = problem.limits
-    V, C = _Vars(ca.SX if expand else ca.MX), _Cons()
+    V, C = _Vars(), _Cons()
     needed = _nlp_outputs(problem, plan, objective)
     slacks = []  # (name, slack expr, scale, times, unit, weight, block) of elastic constraints
 
@@ -377,7 +404,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         point = _point_function(mdl, tuple(p), needed, tuple(sorted(held.items())))
 
         def evaluate(xs, us, _fn=point):
-            res = _fn.map(xs.shape[1]).call([xs, _unit_directions(us, flat)])
+            res = _columnwise(_fn, [xs, _unit_directions(us, flat)])
             return dict(zip(_fn.name_out(), res, strict=True))
 
         disc = method.discretize(X_free, U, T, evaluate)
@@ -484,7 +511,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
 
 def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt=None,
           warm_start=None, continuation="auto", mesh_tolerance=None, max_refinements=6,
-          raise_on_failure=False, resimulate=True, log_file=None, progress=None, expand=False):
+          raise_on_failure=False, resimulate=True, log_file=None, progress=None):
     """Solve the optimal ascent of ``problem``.
 
     Parameters
@@ -519,10 +546,6 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
     progress : bool or callable
         ``True`` prints each IPOPT iteration (objective, infeasibility) on stderr; a
         callable receives ``(iteration, objective, infeasibility)``.
-    expand : bool
-        Build the NLP from expanded SX instead of MX over mapped points: several
-        times slower to build, about twice as fast per IPOPT iteration; pays off only
-        for solves of hundreds of iterations.
 
     Returns
     -------
@@ -531,8 +554,7 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
     """
     method = method or default_method(problem)
     steering = steering or problem.steering
-    kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "progress": progress,
-          "expand": expand}
+    kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "progress": progress}
     if steering == "free" and warm_start is None and continuation == "always":
         warm_start = solve(problem, method, "gravity_turn", continuation="never", **kw)
         if not warm_start.success:
@@ -649,12 +671,11 @@ class _Progress(ca.Callback):
 
 
 def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, log_file=None,
-                objective=None, guess=None, progress=None, expand=False):
+                objective=None, guess=None, progress=None):
     t0 = time.perf_counter()
     if warm_start is not None:
         guess = _guess_from_solution(problem, warm_start, steering)
-    built, plan, traj = build(problem, method, steering, guess, objective=objective,
-                              expand=expand)
+    built, plan, traj = build(problem, method, steering, guess, objective=objective)
     opts = dict(DEFAULT_IPOPT)
     if log_file:
         opts.update({"output_file": str(log_file), "file_print_level": 5})
@@ -676,7 +697,7 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
     sol = _solution(problem, method, steering, plan, built, res, status, success,
                     int(stats.get("iter_count", -1)), build_s, solve_s)
     if not success:
-        found = _elastic_diagnosis(problem, method, steering, opts, expand)
+        found = _elastic_diagnosis(problem, method, steering, opts)
         if found:
             sol = replace(sol, diagnosis=found)
     return _with_resimulation(sol) if resimulate and success else sol
@@ -772,11 +793,11 @@ def _diagnose(built, g, z):
     return tuple(msg for _, msg in out[:5])
 
 
-def _elastic_diagnosis(problem, method, steering, opts, expand=False):
+def _elastic_diagnosis(problem, method, steering, opts):
     """Least-violation re-solve: the path limits and targets that cannot hold, by how much
     and when, e.g. ``q exceeds max_dynamic_pressure by 18 kPa between t = 55 s and 80 s``.
     Empty if the elastic problem does not converge either."""
-    built, _, _ = build(problem, method, steering, elastic=True, expand=expand)
+    built, _, _ = build(problem, method, steering, elastic=True)
     opts = {**opts, "max_iter": min(int(opts.get("max_iter", 500)), 500)}
     solver = ca.nlpsol("elastic", "ipopt", built.nlp, {"ipopt": opts, "print_time": False,
                                                          "error_on_fail": False})

@@ -41,7 +41,7 @@ class Discretization:
     points_u: object
     points_tau: np.ndarray
     weights: np.ndarray
-    rates: object  # f evaluated at the points (model.f outputs, dict)
+    rates: object  # evaluate() at the points: xdot and the outputs the NLP uses (dict)
 
 
 class _Mesh:

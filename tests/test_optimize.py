@@ -587,19 +587,40 @@ def test_hermite_simpson_with_midpoint_controls_matches_the_opti_peer():
     assert sol.final_time == pytest.approx(285.75, abs=0.02)
 
 
-def test_mx_and_expanded_sx_builds_give_the_same_optimum():
-    """The NLP is MX over mapped points by default, expanded SX with ``expand=True``:
-    the same NLP, so the same iterates and optimum."""
+@pytest.mark.parametrize("name", ["ascent200", "two_stage", "delta3"])
+def test_columnwise_point_function_equals_the_mapped_one(name):
+    """The NLP evaluates the point function as elementwise MX operations on whole rows;
+    at random states and controls that is the mapped Function to rounding (flat model
+    with wind-free exponential air, US76 + C_D table, round Earth)."""
     from ascent_opt import optimize
 
-    goddard = load_problem("goddard_cops")
-    assert isinstance(optimize.build(goddard, Trapezoidal(20))[0].nlp["x"], ca.MX)
-    assert isinstance(optimize.build(goddard, Trapezoidal(20), expand=True)[0].nlp["x"], ca.SX)
-    mx = solve(goddard, Trapezoidal(100), resimulate=False)
-    sx = solve(goddard, Trapezoidal(100), resimulate=False, expand=True)
-    assert mx.success and sx.success
-    assert sx.iterations == mx.iterations
-    assert mx.objective == pytest.approx(sx.objective, rel=1e-10)
+    problem = load_problem(name)
+    model = model_for(problem, 0)
+    p = tuple(stage_parameters(problem, 0))
+    outputs = ("dynamic_pressure", "load_factor", "load_factor_axial", "q_alpha",
+               "gravity_loss_rate")
+    fn = optimize._point_function(model, p, outputs)
+    rng = np.random.default_rng(1)
+    n = 7
+    x = sim_state_sample(problem, model, rng, n)
+    u = rng.uniform(0.2, 1.0, (model.nu, n))
+    X, U = ca.MX.sym("X", model.nx, n), ca.MX.sym("U", model.nu, n)
+    columnwise = ca.Function("c", [X, U], optimize._columnwise(fn, [X, U]))(x, u)
+    mapped = fn.map(n)(x, u)
+    assert len(columnwise) == len(mapped) == 1 + len(outputs)
+    for a, b in zip(columnwise, mapped, strict=True):
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=1e-13)
+
+
+def sim_state_sample(problem, model, rng, n):
+    """n random but physical states of ``model``: speeds, altitudes, masses in range."""
+    if model.kind == "flat":  # V, gamma, h, range, m
+        return np.vstack([rng.uniform(10, 3000, n), rng.uniform(0.1, 1.5, n),
+                          rng.uniform(0, 80e3, n), rng.uniform(0, 1e5, n),
+                          rng.uniform(0.5, 1.0, n) * problem.vehicle.liftoff_mass])
+    r = problem.earth.radius + rng.uniform(0, 80e3, n)
+    return np.vstack([r, rng.uniform(-1e5, 1e5, (2, n)), rng.uniform(-3e3, 3e3, (3, n)),
+                      rng.uniform(0.5, 1.0, n) * problem.vehicle.liftoff_mass])
 
 
 def test_vertical_phase_holds_gamma_and_range_as_constants():
