@@ -515,6 +515,35 @@ def test_solving_twice_is_deterministic_and_leaves_inputs_alone(ascent, free_hs)
     assert ascent == load_problem("ascent200")
 
 
+def _goddard_with_thrust(thrust):
+    """Goddard with another maximum thrust (a dispersion case), solved on a small mesh."""
+    p = load_problem("goddard_cops")
+    stage = dataclasses.replace(p.vehicle.stages[0], thrust_vac=thrust)
+    p = p.replace(vehicle=dataclasses.replace(p.vehicle, stages=(stage,)))
+    return solve(p, Trapezoidal(40))
+
+
+def test_solves_in_a_process_pool_match_serial_solves():
+    """Dispersed problems solved by a 2-worker ProcessPoolExecutor (spawned workers, so
+    nothing is shared but pickles) give the serial solutions bit for bit; the Solutions,
+    re-flights included, come back through pickle."""
+    import concurrent.futures
+    import multiprocessing
+
+    thrusts = (3.2, 3.5, 3.8)
+    serial = [_goddard_with_thrust(t) for t in thrusts]
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
+        parallel = list(pool.map(_goddard_with_thrust, thrusts))
+    for a, b in zip(serial, parallel, strict=True):
+        assert a.success and b.success
+        assert b.objective == a.objective and b.iterations == a.iterations
+        np.testing.assert_array_equal(b.raw["z"], a.raw["z"])
+        assert b.resim_final_error == a.resim_final_error
+    heights = [s.objective for s in serial]
+    assert heights[0] < heights[1] < heights[2]  # more thrust, higher apogee
+
+
 def test_summary_keys(free_hs):
     s = free_hs.summary()
     keys = {"success", "status", "iterations", "objective", "final_time", "final_mass",
