@@ -16,11 +16,11 @@ references and the simulated initial guess; the user never sees a scale.
 import math
 import time
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from . import points
 from . import simulate as sim
 from .dynamics import LOSS_RATES
 from .earth import launch_azimuth
@@ -192,101 +192,6 @@ def _controls(V, problem, model, ph, t_nodes, t_guess, u_guess):
     return ca.vertcat(eta, direction)
 
 
-@lru_cache(maxsize=128)
-def _point_function(model, p, outputs, held=()):
-    """``model.f`` at one point, ``(x, u) -> (xdot, *outputs)``: the function the
-    transcription maps over its points. The stage parameters ``p`` (tuple) and the
-    ``held`` states (``(index, value)`` pairs) are folded in as constants; ``x`` and
-    ``xdot`` are the other states; only the named outputs are computed."""
-    held = dict(held)
-    free = [j for j in range(model.nx) if j not in held]
-    x, u = ca.SX.sym("x", len(free)), ca.SX.sym("u", model.nu)
-    res = model.f(t=0, x=_embed(x, free, held, model.nx), u=u, p=ca.DM(p))
-    exprs = ca.cse([res["xdot"][free]] + [res[k] for k in outputs])
-    return ca.Function("point", [x, u], exprs, ["x", "u"], ["xdot", *outputs])
-
-
-def _columnwise(fn, args):
-    """``fn`` (an SX Function of column vectors) applied to every column of the MX
-    matrices ``args``, as one elementwise MX operation per SX instruction on whole rows.
-
-    The same result as ``fn.map(n)``, but the graph holds a few hundred vector
-    operations instead of n calls, which is what makes MX derivatives cheap (the form of
-    a hand-written vectorized transcription)."""
-    n = args[0].shape[1]
-    work = {}
-    outs = [[ca.MX.zeros(1, n)] * fn.size1_out(i) for i in range(fn.n_out())]
-    in_rows = [fn.sparsity_in(i).row() for i in range(fn.n_in())]
-    out_rows = [fn.sparsity_out(i).row() for i in range(fn.n_out())]
-    for k in range(fn.n_instructions()):
-        op, ins, out = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
-        if op == ca.OP_INPUT:  # ins: (input, nonzero)
-            work[out[0]] = args[ins[0]][in_rows[ins[0]][ins[1]], :]
-        elif op == ca.OP_OUTPUT:  # out: (output, nonzero)
-            value = work[ins[0]]
-            value = value if value.shape[1] == n else ca.repmat(value, 1, n)
-            outs[out[0]][out_rows[out[0]][out[1]]] = value
-        elif op == ca.OP_CONST:
-            work[out[0]] = ca.MX(fn.instruction_constant(k))
-        elif len(ins) == 1:
-            work[out[0]] = ca.MX.unary(op, work[ins[0]])
-        else:
-            work[out[0]] = ca.MX.binary(op, work[ins[0]], work[ins[1]])
-    return [ca.vertcat(*rows) for rows in outs]
-
-
-def _held_states(problem, model, ph, x_init):
-    """States a phase holds at their initial values, ``{index: value}``: in a vertical
-    phase of the flat model the flight-path angle (and, flying straight up, the range).
-    They are constants of the phase, not decision variables."""
-    if model.kind != "flat" or not ph.vertical:
-        return {}
-    ig, ir = model.index("gamma"), model.index("range")
-    held = {ig: float(x_init[ig])}
-    if problem.initial.flight_path_angle == 90.0:
-        held[ir] = float(x_init[ir])
-    return held
-
-
-def _embed(X, free, held, nx):
-    """The full state matrix from the rows ``free`` of ``X`` and the ``held`` constants."""
-    if not held:
-        return X
-    rows, k = [], 0
-    for j in range(nx):
-        if j in held:
-            rows.append(ca.DM.ones(1, X.shape[1]) * held[j])
-        else:
-            rows.append(X[k, :])
-            k += 1
-    return ca.vertcat(*rows)
-
-
-def _unit_directions(us, flat):
-    """Controls at the points with the round model's thrust direction renormalized
-    (Hermite-Simpson midpoints average two unit vectors)."""
-    if flat:
-        return us
-    norm = ca.sqrt(ca.sum1(us[1:4, :] ** 2))
-    return ca.vertcat(us[0, :], us[1:4, :] / ca.repmat(norm, 3, 1))
-
-
-def _nlp_outputs(problem, plan, objective):
-    """Names of the model outputs the NLP needs at its points: the path limits in force
-    and, for objectives that integrate them, the loss rates."""
-    lim = problem.limits
-    out = [k for k, v in (("dynamic_pressure", lim.max_dynamic_pressure),
-                          ("load_factor", lim.max_load_factor),
-                          ("load_factor_axial", lim.max_axial_load_factor)) if math.isfinite(v)]
-    if math.isfinite(lim.max_q_alpha) and any(ph.steer for ph in plan):
-        out.append("q_alpha")
-    if problem.model == "round":
-        out.append("altitude")
-    if objective is not None or parse_objective(problem.objective)[1] == "total_loss":
-        out.extend(LOSS_RATES)
-    return tuple(out)
-
-
 def default_method(problem):
     """Hermite-Simpson on 100 intervals for the flat model; Radau, 8 segments of degree 4
     per phase, on the round Earth (smooth orbital phases favour high order)."""
@@ -310,8 +215,8 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     read back by :func:`_diagnose` as named physical violations. ``objective`` is a
     callable of the final quantities (see :func:`solve`) replacing ``problem.objective``.
     The NLP is MX: the model at all points of a phase is one elementwise operation per
-    instruction of the point function (:func:`_columnwise`), as in a hand-vectorized
-    transcription, so derivatives are cheap to build and to evaluate.
+    instruction of the point function (:func:`ascent_opt.points.columnwise`), as in a
+    hand-vectorized transcription, so derivatives are cheap to build and to evaluate.
     """
     steering = steering or problem.steering
     plan = plan_phases(problem, steering)
@@ -323,7 +228,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     im = model.index("m")
     lim = problem.limits
     V, C = _Vars(), _Cons()
-    needed = _nlp_outputs(problem, plan, objective)
+    needed = points.nlp_outputs(problem, plan, objective)
     slacks = []  # (name, slack expr, scale, times, unit, weight, block) of elastic constraints
 
     def limit(name, expr, lb, ub, scale=1.0, times=None, unit=""):
@@ -390,21 +295,21 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         t_guess = tr_t[0] + tau_x * (tr_t[-1] - tr_t[0])
         xg = np.vstack([np.interp(t_guess, tr_t, traj[n][idx]) for n in state_names])
         lbx, ubx = _state_bounds(problem, model, ph)
-        held = _held_states(problem, model, ph, x_init)
+        held = points.held_states(problem, model, ph, x_init)
         free = [j for j in range(nx) if j not in held]
         X_free = V.add((len(free), len(tau_x)), lbx[free, None], ubx[free, None],
                        np.clip(xg[free], lbx[free, None], ubx[free, None]), scale[free, None])
-        X = _embed(X_free, free, held, nx)
+        X = points.embed(X_free, free, held, nx)
         U = _controls(V, problem, model, ph, tr_t[0] + tau_u * (tr_t[-1] - tr_t[0]), tr_t,
                       {n: traj[n][idx] for n in names(model.controls)})
         if not flat and ph.steer:  # a unit thrust direction at every control node
             C.add(f"thrust direction norm ({ph.name})", ca.sum1(U[1:4, :] ** 2) - 1, 0.0, 0.0)
         t0_phase = t_start
 
-        point = _point_function(mdl, tuple(p), needed, tuple(sorted(held.items())))
+        point = points.point_function(mdl, tuple(p), needed, tuple(sorted(held.items())))
 
         def evaluate(xs, us, _fn=point):
-            res = _columnwise(_fn, [xs, _unit_directions(us, flat)])
+            res = points.columnwise(_fn, [xs, points.unit_directions(us, flat)])
             return dict(zip(_fn.name_out(), res, strict=True))
 
         disc = method.discretize(X_free, U, T, evaluate)
@@ -450,7 +355,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
             C.add(f"burn-out mass ({ph.name})", (x_last[im] - ph.end_mass) / scale[im], 0.0, 0.0)
         prev_end = x_last
         results_meta.append((ph, X, U, T, disc, t0_phase))
-        embedded.append(_embed(disc.points_x, free, held, nx))
+        embedded.append(points.embed(disc.points_x, free, held, nx))
         t_start = t_start + T
         dur_total = dur_total + T
 
@@ -723,7 +628,7 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
         t0 = float(val[f"t0{i}"].ravel()[0])
         X, U = val[f"X{i}"], val[f"U{i}"]
         t_pts = t0 + method.points_tau * T
-        rates = _point_outputs(problem, ph, val[f"PX{i}"], val[f"PU{i}"])
+        rates = points.point_outputs(problem, ph, val[f"PX{i}"], val[f"PU{i}"])
         outputs = {k: v for k, v in rates.items() if k != "xdot"}
         for k in LOSS_RATES:
             q[k] += T * float(outputs[k] @ built.weights[i])
@@ -756,17 +661,6 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
         float(val["v_po"].ravel()[0]) if has_rise else None,
         math.degrees(float(val["delta"].ravel()[0])) if kick else None,
         losses, diagnosis, raw={"z": z, "lam_g": lam})
-
-
-def _point_outputs(problem, ph, X, U):
-    """Every model output (and ``xdot``) at a phase's points, numpy rows by name."""
-    mdl = sim.model_for(problem, ph.stage)
-    p = sim.stage_parameters(problem, ph.stage, ph.vertical)
-    n = X.shape[1]
-    U = np.asarray(_unit_directions(ca.DM(U), problem.model == "flat"))
-    res = mdl.f.map(n).call([np.zeros((1, n)), X, U, np.tile(p[:, None], (1, n))])
-    return {k: np.asarray(v).ravel() if k != "xdot" else np.asarray(v)
-            for k, v in zip(mdl.f.name_out(), res, strict=True)}
 
 
 def _diagnose(built, g, z):

@@ -621,20 +621,20 @@ def test_columnwise_point_function_equals_the_mapped_one(name):
     """The NLP evaluates the point function as elementwise MX operations on whole rows;
     at random states and controls that is the mapped Function to rounding (flat model
     with wind-free exponential air, US76 + C_D table, round Earth)."""
-    from ascent_opt import optimize
+    from ascent_opt import points
 
     problem = load_problem(name)
     model = model_for(problem, 0)
     p = tuple(stage_parameters(problem, 0))
     outputs = ("dynamic_pressure", "load_factor", "load_factor_axial", "q_alpha",
                "gravity_loss_rate")
-    fn = optimize._point_function(model, p, outputs)
+    fn = points.point_function(model, p, outputs)
     rng = np.random.default_rng(1)
     n = 7
     x = sim_state_sample(problem, model, rng, n)
     u = rng.uniform(0.2, 1.0, (model.nu, n))
     X, U = ca.MX.sym("X", model.nx, n), ca.MX.sym("U", model.nu, n)
-    columnwise = ca.Function("c", [X, U], optimize._columnwise(fn, [X, U]))(x, u)
+    columnwise = ca.Function("c", [X, U], points.columnwise(fn, [X, U]))(x, u)
     mapped = fn.map(n)(x, u)
     assert len(columnwise) == len(mapped) == 1 + len(outputs)
     for a, b in zip(columnwise, mapped, strict=True):
