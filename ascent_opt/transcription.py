@@ -209,8 +209,17 @@ class HermiteSimpson(_Mesh):
         return Discretization(ca.horzcat(hermite, simpson), X, u_all, self.state_tau, w, res)
 
     def interpolate_controls(self, tau, U):
-        """Controls at ``tau``, linear between control nodes (as collocated by default)."""
-        return _interpolate_linear(self.control_tau, U, tau)
+        """Controls at ``tau``: linear between mesh points (as collocated by default); with
+        ``midpoint_controls``, in each interval the parabola through its three control
+        values, which is what Simpson's rule integrates."""
+        if not self.midpoint_controls:
+            return _interpolate_linear(self.control_tau, U, tau)
+        U = np.atleast_2d(np.asarray(U, dtype=float))
+        tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        j = np.clip(np.searchsorted(self.breaks, tau, side="right") - 1, 0, self.count - 1)
+        s = (tau - self.breaks[j]) / self.widths[j]  # 0 .. 1 across interval j
+        u0, uc, u1 = U[:, 2 * j], U[:, 2 * j + 1], U[:, 2 * j + 2]
+        return (u0 * (1 - s) * (1 - 2 * s) + uc * 4 * s * (1 - s) + u1 * s * (2 * s - 1))
 
 
 class Radau(_Mesh):

@@ -610,10 +610,15 @@ def test_hermite_simpson_with_midpoint_controls_matches_the_opti_peer():
     285.75 s (shared/peers README, casadi-opti N=100)."""
     method = HermiteSimpson(100, midpoint_controls=True)
     assert len(method.control_tau) == 201
-    sol = solve(load_problem("ascent200"), method, resimulate=False)
+    sol = solve(load_problem("ascent200"), method)
     assert sol.success
     assert sol.objective == pytest.approx(5102.38, abs=0.02)
     assert sol.final_time == pytest.approx(285.75, abs=0.02)
+    # the throttle chatters node to midpoint on the q arc; re-flown with the parabola
+    # through each interval's three values (what Simpson's rule integrated) the miss is
+    # 17 kg of 108 t of propellant and 3.5 m/s (linear interpolation: 273 kg, 56 m/s)
+    assert abs(sol.resim_final_error["m"]) < 50.0
+    assert abs(sol.resim_final_error["V"]) < 10.0
 
 
 @pytest.mark.parametrize("name", ["ascent200", "two_stage", "delta3"])

@@ -328,6 +328,23 @@ def test_linear_interpolation_reproduces_nodes_and_midpoints(method):
                                0.5 * (U[:, :-1] + U[:, 1:]), atol=1e-15)
 
 
+def test_hermite_simpson_midpoint_controls_interpolate_parabolas():
+    """With free midpoint controls, the controls between nodes are the parabola through
+    each interval's three values: a quadratic is reproduced everywhere, and the control's
+    integral over an interval is Simpson's rule of its three values."""
+    hs = HermiteSimpson(breaks=[0.0, 0.3, 0.5, 1.0], midpoint_controls=True)
+    coef = [2.0, -1.0, 0.5]
+    U = np.vstack([np.polyval(coef, hs.control_tau), np.random.default_rng(5).normal(size=7)])
+    tau = np.linspace(0.0, 1.0, 201)
+    np.testing.assert_allclose(hs.interpolate_controls(tau, U)[0], np.polyval(coef, tau),
+                               atol=1e-13)
+    np.testing.assert_allclose(hs.interpolate_controls(hs.control_tau, U), U, atol=1e-13)
+    fine = np.linspace(0.3, 0.5, 2001)
+    u = hs.interpolate_controls(fine, U)[1]
+    simpson = 0.2 / 6 * (U[1, 2] + 4 * U[1, 3] + U[1, 4])
+    assert np.sum(0.5 * (u[1:] + u[:-1]) * np.diff(fine)) == pytest.approx(simpson, rel=1e-6)
+
+
 def test_hermite_simpson_midpoint_control_is_the_mean():
     hs = HermiteSimpson(5)
     U = ca.DM(np.random.default_rng(2).normal(size=(2, 6)))
