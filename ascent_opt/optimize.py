@@ -6,7 +6,8 @@ The problem (:class:`~ascent_opt.problem.Problem`) says *what*; a transcription
 flight: an optional vertical rise ending at the pitch-over speed V_po (a
 static parameter), the pitch-over kick delta (static parameter, gravity-turn
 mode), one burn per stage (the last one ending on the target), coasts between
-stages. Within a phase the decision variables are the states at the nodes, the
+stages. Within a phase the decision variables are the states at the nodes (a
+vertical phase holds gamma, and range when flying straight up, as constants), the
 throttle (when the stage can throttle) and, in free steering, the thrust angle.
 
 Every quantity IPOPT sees is scaled to order one here, from physical
@@ -332,7 +333,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         if not flat:
             C.add("altitude below the surface", disc.rates["altitude"] / phys[0], 0.0, np.inf,
                   scale=phys[0], times=t_pts, unit="m")
-        if LOSS_RATES[0] in needed:
+        if set(LOSS_RATES) <= set(needed):
             for k in quad_terms:
                 quad_terms[k] = quad_terms[k] + T * ca.mtimes(disc.rates[k], ca.DM(disc.weights))
         # linkage

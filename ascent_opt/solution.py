@@ -20,7 +20,7 @@ class PhaseResult:
     point_time: np.ndarray  # where dynamics and path limits are enforced
     point_states: dict  # states at point_time
     outputs: dict  # model outputs at point_time
-    costates: dict | None = None  # at point_time (Radau only)
+    costates: dict | None = None  # at point_time (Radau only; NaN for held states)
     hamiltonian: np.ndarray | None = None
 
 
