@@ -463,7 +463,7 @@ def test_costates_match_pontryagin_on_the_rocket_equation():
 def test_hamiltonian_nearly_zero_on_constrained_problems(name, bound, request, goddard):
     """Autonomous, free final time: H = 0 along the optimum, on constrained arcs too (the
     multiplier term vanishes there). Measured max |H| / max |lambda_V V'|: ascent200
-    Radau(20, 4) 3.1e-3 (H in [-0.14, 0.12], scale 45 m/s^2); Goddard Radau(20, 4) 7.3e-3
+    Radau(20, 4) 3.1e-3 (H in [-0.14, 0.12], scale 45 m/s^2); Goddard Radau(20, 4) 1.1e-2
     (singular arc)."""
     sol = (request.getfixturevalue(name) if name != "goddard_radau"
            else solve(goddard, Radau(20, 4), resimulate=False))
