@@ -11,7 +11,10 @@
   only the throttle is left to meet the targets.
 
 Each is a restriction of the one before, so the objectives can only get worse down the
-list (the table shows by how much, and where the velocity went).
+list (the table shows by how much, and where the velocity went). IPOPT finds local optima,
+and the pitch-over problem has several: when a candidate comes out worse than the
+restricted one after it, it is solved again from that solution (a warm start, a feasible
+point of the wider problem) and the better optimum is kept, so the order holds.
 
 :func:`vertical_launch` and :func:`vertical_launch_losses` set up and fly the lecture's
 vertical launch at constant T/W (Stengel, Princeton MAE 342, "Launch Vehicle Design:
@@ -28,7 +31,7 @@ from .atmosphere import Atmosphere
 from .earth import Earth
 from .losses import LossBudget
 from .optimize import Solution, solve
-from .problem import Guidance, Problem, to_dict
+from .problem import Guidance, Problem, parse_objective, to_dict
 from .simulate import simulate
 from .validation import ProblemError
 from .vehicle import Stage, Vehicle
@@ -282,16 +285,34 @@ def compare(problem: Problem, hand_picked=None, method=None, **solve_options) ->
         ``success`` only if all converged.
     """
     pinned = hand_picked_problem(problem, hand_picked) if hand_picked is not None else None
-    rows = [
-        ComparisonRow.from_solution(FREE, solve(problem, method, "free", **solve_options)),
-        ComparisonRow.from_solution(BEST_GRAVITY_TURN,
-                                    solve(problem, method, "gravity_turn", **solve_options)),
-    ]
+    solutions = [solve(problem, method, "free", **solve_options),
+                 solve(problem, method, "gravity_turn", **solve_options)]
     if pinned is not None:
-        rows.append(ComparisonRow.from_solution(
-            HAND_PICKED, solve(pinned, method, "gravity_turn", **solve_options)))
-    return Comparison(problem, method if method is not None else rows[0].solution.method,
-                      tuple(rows))
+        solutions.append(solve(pinned, method, "gravity_turn", **solve_options))
+    for k in range(len(solutions) - 2, -1, -1):  # each from the one it restricts to
+        solutions[k] = _not_worse_than(solutions[k], solutions[k + 1], solve_options)
+    labels = (FREE, BEST_GRAVITY_TURN, HAND_PICKED)
+    rows = tuple(ComparisonRow.from_solution(label, sol)
+                 for label, sol in zip(labels, solutions, strict=False))
+    return Comparison(problem, method if method is not None else rows[0].solution.method, rows)
+
+
+def _not_worse_than(sol, restricted, solve_options):
+    """``sol``, or when ``restricted`` (the solution of a restriction of its problem) is
+    better, ``sol``'s problem solved again warm-started from ``restricted``, if that
+    converges to something better."""
+    sense = parse_objective(sol.problem.objective)[0]
+
+    def better(a, b):  # a is a better converged solution than b
+        if not a.success:
+            return False
+        return not b.success or (a.objective > b.objective if sense == "maximize"
+                                 else a.objective < b.objective)
+
+    if not better(restricted, sol) or restricted.resimulation is None:
+        return sol
+    again = solve(sol.problem, sol.method, sol.steering, warm_start=restricted, **solve_options)
+    return again if better(again, sol) else sol
 
 
 def method_text(method):

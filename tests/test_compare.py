@@ -82,6 +82,22 @@ def test_candidates_rank_as_restrictions(result, problem):
     assert (hand.pitchover_speed, hand.pitchover_angle) == pytest.approx(HAND, abs=1e-6)
 
 
+def test_best_gravity_turn_is_never_worse_than_the_hand_picked_one(problem):
+    """The pitch-over problem has several local optima: from the problem's own guess IPOPT
+    finds one at the 300 m/s bound (4800.9 m/s), worse than the hand-picked (150 m/s, 5 deg)
+    turn (4803.6 m/s). compare then solves the best gravity turn again from the hand-picked
+    solution and finds 4806.9 m/s at (141.5 m/s, 4.7 deg); the restriction order holds."""
+    result = compare(problem, hand_picked=(150.0, 5.0), method=MESH)
+    assert result.success
+    free, best, hand = result.rows
+    assert hand.objective == pytest.approx(4803.6, abs=0.5)
+    assert best.objective > 4806.0
+    assert best.pitchover_speed < 250.0  # not the optimum at the bound found directly
+    assert free.objective > best.objective > hand.objective
+    direct = solve(problem, MESH, "gravity_turn")
+    assert direct.objective < hand.objective  # the case the re-solve is for
+
+
 def test_rows_are_immutable_and_named(result):
     with pytest.raises(dataclasses.FrozenInstanceError):
         result.rows = ()
