@@ -90,12 +90,17 @@ def embed(X, free, held, nx):
     return ca.vertcat(*rows)
 
 
+#: Regularization of the thrust-direction norm (finite, smooth derivatives at 0).
+DIRECTION_EPS = 1e-6
+
+
 def unit_directions(us, flat):
     """Controls at the points with the round model's thrust direction renormalized
-    (Hermite-Simpson midpoints average two unit vectors)."""
+    (Hermite-Simpson midpoints average two unit vectors); the norm is
+    ``sqrt(|u|^2 + eps^2)``, so a zero iterate stays finite."""
     if flat:
         return us
-    norm = ca.sqrt(ca.sum1(us[1:4, :] ** 2))
+    norm = ca.sqrt(ca.sum1(us[1:4, :] ** 2) + DIRECTION_EPS**2)
     return ca.vertcat(us[0, :], us[1:4, :] / ca.repmat(norm, 3, 1))
 
 

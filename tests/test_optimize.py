@@ -646,6 +646,21 @@ def test_columnwise_point_function_equals_the_mapped_one(name):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=1e-13)
 
 
+def test_thrust_direction_renormalization_is_finite_at_zero():
+    """The round model's thrust direction is renormalized at the points; a zero iterate
+    gives a finite value and finite derivatives (no raw sqrt of zero), and a unit vector
+    comes back unchanged to 1e-12."""
+    from ascent_opt import points
+
+    u = ca.MX.sym("u", 4, 2)
+    out = points.unit_directions(u, flat=False)
+    f = ca.Function("f", [u], [out, ca.jacobian(out, u)])
+    value, jac = (np.asarray(a) for a in f(np.zeros((4, 2))))
+    assert np.all(np.isfinite(value)) and np.all(np.isfinite(jac))
+    unit = np.array([[0.7, 0.2], [0.6, 0.0], [0.0, 0.8], [0.8, 0.6]])
+    np.testing.assert_allclose(np.asarray(f(unit)[0]), unit, atol=1e-12)
+
+
 def sim_state_sample(problem, model, rng, n):
     """n random but physical states of ``model``: speeds, altitudes, masses in range."""
     if model.kind == "flat":  # V, gamma, h, range, m
