@@ -276,7 +276,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
 
     x_init = sim.initial_state(problem)
     t_start = 0.0
-    prev_end = None
+    prev_end, prev_free = None, []
     results_meta = []
     embedded = []  # per phase: the states at the points, held states filled in
     quad_terms = {k: 0 for k in LOSS_RATES}  # loss integrals, when the objective needs them
@@ -348,13 +348,14 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
             if prev_ph.kick_after:
                 ig = model.index("gamma")
                 link[ig] = x_first[ig] - (prev_x[ig] - delta)
-            C.add(f"continuity into {ph.name}", link / scale, 0.0, 0.0)
+            rows = [j for j in range(nx) if j in free or j in prev_free]  # not held on both
+            C.add(f"continuity into {ph.name}", link[rows] / scale[rows], 0.0, 0.0)
         if ph.ends_at_pitchover:
             iV = model.index("V")
             C.add("pitch-over speed", (x_last[iV] - v_po) / scale[iV], 0.0, 0.0)
         if ph.end_mass is not None:
             C.add(f"burn-out mass ({ph.name})", (x_last[im] - ph.end_mass) / scale[im], 0.0, 0.0)
-        prev_end = x_last
+        prev_end, prev_free = x_last, free
         results_meta.append((ph, X, U, T, disc, t0_phase))
         embedded.append(points.embed(disc.points_x, free, held, nx))
         t_start = t_start + T
@@ -601,12 +602,26 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
     success = bool(stats.get("success", False)) and status in (
         "Solve_Succeeded", "Solved_To_Acceptable_Level")
     sol = _solution(problem, method, steering, plan, built, res, status, success,
-                    int(stats.get("iter_count", -1)), build_s, solve_s)
+                    iteration_count(stats, opts["max_iter"]), build_s, solve_s)
     if not success:
         found = _elastic_diagnosis(problem, method, steering, opts)
         if found:
             sol = replace(sol, diagnosis=found)
     return _with_resimulation(sol) if resimulate and success else sol
+
+
+#: IPOPT statuses returned before the first iteration: CasADi then leaves ``iter_count``
+#: unset (it reads as whatever was in memory).
+BEFORE_ITERATING = ("Not_Enough_Degrees_Of_Freedom", "Invalid_Problem_Definition",
+                    "Invalid_Option")
+
+
+def iteration_count(stats, max_iter):
+    """IPOPT's iteration count from ``solver.stats()``, 0 if it never iterated."""
+    count = int(stats.get("iter_count", 0))
+    if stats.get("return_status") in BEFORE_ITERATING or not 0 <= count <= int(max_iter):
+        return 0
+    return count
 
 
 def _solution(problem, method, steering, plan, built, res, status, success, iters, build_s,

@@ -646,6 +646,40 @@ def test_columnwise_point_function_equals_the_mapped_one(name):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=1e-13)
 
 
+def test_vertical_staged_flight_links_held_states_once():
+    """two_stage flown straight up (three vertical phases: burn, coast, burn): gamma and
+    range are held in every phase, so the links between phases carry only V, h and m (a
+    held-to-held row would be 0 = 0, which IPOPT counts as an equality without a variable
+    and stops with Not_Enough_Degrees_Of_Freedom). The optimum re-flies to 0.1 m/s."""
+    from ascent_opt import Target
+
+    p = load_problem("two_stage").replace(target=Target())
+    sol = solve(p, HermiteSimpson(30), "vertical")
+    assert sol.success, sol.status
+    assert [ph.vertical for ph in sol.plan] == [True, True, True]
+    assert sol.final["gamma"] == pytest.approx(math.pi / 2, abs=1e-15)
+    assert sol.final["m"] == pytest.approx(p.vehicle.stages[1].dry_mass + p.vehicle.payload_mass,
+                                           rel=1e-6)
+    assert abs(sol.resim_final_error["V"]) < 0.1
+    assert abs(sol.resim_final_error["h"]) < 10.0
+
+
+def test_iteration_count_is_zero_when_ipopt_stops_before_iterating():
+    """An overconstrained NLP (two equalities, one variable): IPOPT returns
+    Not_Enough_Degrees_Of_Freedom at once and CasADi leaves iter_count unset."""
+    from ascent_opt.optimize import iteration_count
+
+    x = ca.SX.sym("x")
+    nlp = {"x": x, "f": x**2, "g": ca.vertcat(x - 1, x - 2)}
+    solver = ca.nlpsol("over", "ipopt", nlp, {"print_time": False, "error_on_fail": False,
+                                              "ipopt": {"print_level": 0, "sb": "yes"}})
+    solver(lbg=0, ubg=0)
+    stats = solver.stats()
+    assert stats["return_status"] == "Not_Enough_Degrees_Of_Freedom"
+    assert iteration_count(stats, 3000) == 0
+    assert iteration_count({"iter_count": 17}, 3000) == 17
+
+
 def test_thrust_direction_renormalization_is_finite_at_zero():
     """The round model's thrust direction is renormalized at the points; a zero iterate
     gives a finite value and finite derivatives (no raw sqrt of zero), and a unit vector
