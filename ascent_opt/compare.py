@@ -5,7 +5,8 @@
 * ``free steering``: :func:`~ascent_opt.optimize.solve` with ``steering="free"``,
   the thrust angle a control at every node;
 * ``best gravity turn``: ``steering="gravity_turn"``, the optimizer picks only the
-  pitch-over speed V_po, the kick angle delta and the throttle (alpha = 0 after the kick);
+  pitch-over speed V_po, the kick angle delta and the throttle (alpha = 0 after the kick),
+  best over several starts (:func:`best_gravity_turn`);
 * ``hand-picked`` (optional): the same gravity turn with V_po and delta fixed by the user
   (``problem.replace(pitchover_speed_bounds=(v, v), pitchover_angle_bounds=(d, d))``);
   only the throttle is left to meet the targets.
@@ -31,6 +32,7 @@ from .atmosphere import Atmosphere
 from .earth import Earth
 from .losses import LossBudget
 from .optimize import Solution, solve
+from .phases import plan_phases
 from .problem import Guidance, Problem, parse_objective, to_dict
 from .simulate import simulate
 from .validation import ProblemError
@@ -260,7 +262,13 @@ def hand_picked_problem(problem: Problem, hand_picked) -> Problem:
                            guidance=replace(guidance, program="gravity_turn"))
 
 
-def compare(problem: Problem, hand_picked=None, method=None, **solve_options) -> Comparison:
+#: Pitch-over speeds, as fractions of ``pitchover_speed_bounds``, at which
+#: :func:`best_gravity_turn` also solves the gravity turn with the speed pinned.
+PITCHOVER_STARTS = (0.25, 0.5, 0.75)
+
+
+def compare(problem: Problem, hand_picked=None, method=None, pitchover_starts=PITCHOVER_STARTS,
+            **solve_options) -> Comparison:
     """Solve ``problem`` with free steering, as the best gravity turn and (optionally) as a
     hand-picked gravity turn, all on the same model and mesh.
 
@@ -275,6 +283,9 @@ def compare(problem: Problem, hand_picked=None, method=None, **solve_options) ->
         the throttle is free.
     method : transcription, optional
         As for :func:`~ascent_opt.optimize.solve` (default: its default mesh).
+    pitchover_starts : sequence of float
+        Pinned pitch-over speeds the best gravity turn also starts from
+        (:func:`best_gravity_turn`); ``()`` for the direct solve alone.
     **solve_options
         Passed to every :func:`~ascent_opt.optimize.solve` call (``ipopt``, ``log_file``).
 
@@ -286,7 +297,7 @@ def compare(problem: Problem, hand_picked=None, method=None, **solve_options) ->
     """
     pinned = hand_picked_problem(problem, hand_picked) if hand_picked is not None else None
     solutions = [solve(problem, method, "free", **solve_options),
-                 solve(problem, method, "gravity_turn", **solve_options)]
+                 best_gravity_turn(problem, method, pitchover_starts, **solve_options)]
     if pinned is not None:
         solutions.append(solve(pinned, method, "gravity_turn", **solve_options))
     for k in range(len(solutions) - 2, -1, -1):  # each from the one it restricts to
@@ -295,6 +306,33 @@ def compare(problem: Problem, hand_picked=None, method=None, **solve_options) ->
     rows = tuple(ComparisonRow.from_solution(label, sol)
                  for label, sol in zip(labels, solutions, strict=False))
     return Comparison(problem, method if method is not None else rows[0].solution.method, rows)
+
+
+def best_gravity_turn(problem: Problem, method=None, starts=PITCHOVER_STARTS,
+                      **solve_options) -> Solution:
+    """The optimal gravity turn (pitch-over speed and angle, throttle), over several starts.
+
+    The pitch-over problem has several local optima, and IPOPT finds the one nearest its
+    guess. Besides the direct solve, the turn is solved with the pitch-over speed pinned
+    at each of ``starts`` (fractions of ``problem.pitchover_speed_bounds``, the kick angle
+    free); the best of those, as a warm start, is solved again with the speed free, and
+    the better of that and the direct solve is returned. On ascent200 with
+    HermiteSimpson(40) the direct solve gives 4800.9 m/s at the 300 m/s bound, the
+    starts 4806.9 m/s at 141.5 m/s. ``starts=()`` is the direct solve alone.
+    """
+    direct = solve(problem, method, "gravity_turn", **solve_options)
+    if not any(ph.ends_at_pitchover for ph in plan_phases(problem, "gravity_turn")):
+        return direct  # no vertical rise: no pitch-over speed to choose
+    lo, hi = problem.pitchover_speed_bounds
+    lo = max(lo, problem.initial.speed)
+    pinned = [solve(problem.replace(pitchover_speed_bounds=(v, v)), method, "gravity_turn",
+                    **solve_options) for v in (lo + f * (hi - lo) for f in starts)]
+    sense = parse_objective(problem.objective)[0]
+    converged = [p for p in pinned if p.success]
+    if not converged:
+        return direct
+    start = (max if sense == "maximize" else min)(converged, key=lambda p: p.objective)
+    return _not_worse_than(direct, start, solve_options)
 
 
 def _not_worse_than(sol, restricted, solve_options):
@@ -417,6 +455,7 @@ def loss_sweep(thrust_to_weight, drag_parameter=(2e-4,), stop_altitude=80e3) -> 
     return LossSweep(tw.copy(), kd.copy(), float(stop_altitude), drag, grav)
 
 
-__all__ = ["Comparison", "ComparisonRow", "compare", "hand_picked_problem", "vertical_launch",
+__all__ = ["best_gravity_turn", "PITCHOVER_STARTS", "Comparison", "ComparisonRow", "compare",
+           "hand_picked_problem", "vertical_launch",
            "vertical_launch_losses", "loss_sweep", "LossSweep", "LECTURE_DRAG_LOSS",
            "TABLE_ROWS", "FREE", "BEST_GRAVITY_TURN", "HAND_PICKED"]

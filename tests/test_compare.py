@@ -24,6 +24,7 @@ from ascent_opt.compare import (
     TABLE_ROWS,
     Comparison,
     ComparisonRow,
+    best_gravity_turn,
     compare,
     hand_picked_problem,
     loss_sweep,
@@ -32,7 +33,7 @@ from ascent_opt.compare import (
 )
 
 MESH = HermiteSimpson(40)
-HAND = (300.0, 10.0)  # m/s, deg: feasible (the best gravity turn pitches over at 300 m/s, 11.4 deg)
+HAND = (300.0, 10.0)  # m/s, deg: feasible (the best gravity turn: 141.5 m/s, 4.7 deg)
 
 
 @pytest.fixture(scope="module")
@@ -76,18 +77,20 @@ def test_candidates_rank_as_restrictions(result, problem):
     assert free.max_q == pytest.approx(40e3, rel=1e-5)  # the q limit is active
     assert free.pitchover_angle is None and free.losses["steering"] > 10.0
     assert best.losses["steering"] == 0.0 and hand.losses["steering"] == 0.0
-    # at or near its upper bound (IPOPT relaxes bounds by 1e-8 of the scaled variable)
-    assert 250.0 < best.pitchover_speed <= 300.0 + 1e-4
-    assert 5.0 < best.pitchover_angle < 20.0
+    # the best of the pitch-over starts (the direct solve stops at the 300 m/s bound)
+    assert best.objective == pytest.approx(4806.86, abs=0.05)
+    assert best.pitchover_speed == pytest.approx(141.5, abs=0.5)
+    assert best.pitchover_angle == pytest.approx(4.68, abs=0.05)
     assert (hand.pitchover_speed, hand.pitchover_angle) == pytest.approx(HAND, abs=1e-6)
 
 
 def test_best_gravity_turn_is_never_worse_than_the_hand_picked_one(problem):
     """The pitch-over problem has several local optima: from the problem's own guess IPOPT
     finds one at the 300 m/s bound (4800.9 m/s), worse than the hand-picked (150 m/s, 5 deg)
-    turn (4803.6 m/s). compare then solves the best gravity turn again from the hand-picked
-    solution and finds 4806.9 m/s at (141.5 m/s, 4.7 deg); the restriction order holds."""
-    result = compare(problem, hand_picked=(150.0, 5.0), method=MESH)
+    turn (4803.6 m/s). Without pitch-over starts, compare then solves the best gravity turn
+    again from the hand-picked solution and finds 4806.9 m/s at (141.5 m/s, 4.7 deg); the
+    restriction order holds."""
+    result = compare(problem, hand_picked=(150.0, 5.0), method=MESH, pitchover_starts=())
     assert result.success
     free, best, hand = result.rows
     assert hand.objective == pytest.approx(4803.6, abs=0.5)
@@ -96,6 +99,22 @@ def test_best_gravity_turn_is_never_worse_than_the_hand_picked_one(problem):
     assert free.objective > best.objective > hand.objective
     direct = solve(problem, MESH, "gravity_turn")
     assert direct.objective < hand.objective  # the case the re-solve is for
+
+
+def test_best_gravity_turn_starts_find_the_better_local_optimum(problem):
+    """Pinned pitch-over speeds at 1/4, 1/2, 3/4 of (20, 300) m/s converge to 4803.9,
+    4803.8, 4802.9 m/s; the free turn warm-started from the best of them reaches 4806.9 m/s,
+    where the direct solve stops at the 300 m/s bound with 4800.9 m/s."""
+    direct = best_gravity_turn(problem, MESH, starts=())
+    best = best_gravity_turn(problem, MESH)
+    assert direct.success and best.success
+    assert direct.objective == pytest.approx(4800.90, abs=0.05)
+    assert direct.pitchover_speed == pytest.approx(300.0, abs=1e-3)
+    assert best.objective == pytest.approx(4806.86, abs=0.05)
+    assert best.problem == problem and best.steering == "gravity_turn"
+    tilted = problem.replace(initial=dataclasses.replace(problem.initial, flight_path_angle=85.0))
+    only = best_gravity_turn(tilted, MESH)  # no vertical rise: the direct solve alone
+    assert only.pitchover_speed is None
 
 
 def test_rows_are_immutable_and_named(result):
