@@ -320,6 +320,10 @@ def best_gravity_turn(problem: Problem, method=None, starts=PITCHOVER_STARTS,
     HermiteSimpson(40) the direct solve gives 4800.9 m/s at the 300 m/s bound, the
     starts 4806.9 m/s at 141.5 m/s. ``starts=()`` is the direct solve alone.
     """
+    bad = [f for f in starts if not 0.0 <= f <= 1.0]
+    if bad:
+        raise ProblemError(f"best_gravity_turn: starts = {tuple(starts)!r}: every start is a "
+                           f"fraction of pitchover_speed_bounds in [0, 1]; {bad[0]!r} is not")
     direct = solve(problem, method, "gravity_turn", **solve_options)
     if not any(ph.ends_at_pitchover for ph in plan_phases(problem, "gravity_turn")):
         return direct  # no vertical rise: no pitch-over speed to choose

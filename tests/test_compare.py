@@ -112,6 +112,8 @@ def test_best_gravity_turn_starts_find_the_better_local_optimum(problem):
     assert direct.pitchover_speed == pytest.approx(300.0, abs=1e-3)
     assert best.objective == pytest.approx(4806.86, abs=0.05)
     assert best.problem == problem and best.steering == "gravity_turn"
+    with pytest.raises(ProblemError, match=r"starts = \(0.5, 1.5\).*1.5 is not"):
+        best_gravity_turn(problem, MESH, starts=(0.5, 1.5))
     tilted = problem.replace(initial=dataclasses.replace(problem.initial, flight_path_angle=85.0))
     only = best_gravity_turn(tilted, MESH)  # no vertical rise: the direct solve alone
     assert only.pitchover_speed is None
