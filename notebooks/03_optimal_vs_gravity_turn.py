@@ -46,9 +46,11 @@ print(result.table())
 # ΔV), so the final speeds differ only by their losses. Free steering turns over at once and
 # flies a flatter path (less gravity loss), pays for it with steering loss (thrust off the
 # velocity) and a little more drag, and rides the q limit. A gravity turn cannot shape its
-# path after the kick: to end level at 200 km it must climb vertically to about 300 m/s (the
-# upper end of `pitchover_speed_bounds`) and spends its climb near the vertical, where every
-# second costs g sin γ ≈ g.
+# path after the kick: the pitch-over alone (about 141 m/s and 4.7° here) must make it end
+# level at 200 km, and it climbs steeper than the free path, where every second costs
+# g sin γ. The pitch-over problem has several local optima (one at the 300 m/s end of
+# `pitchover_speed_bounds`, 6 m/s worse); `compare` keeps the best of several starts
+# (`best_gravity_turn`).
 
 # %%
 dashboard(result, losses=True, title="ascent200: free steering vs gravity turns")
