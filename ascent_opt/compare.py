@@ -318,7 +318,9 @@ def best_gravity_turn(problem: Problem, method=None, starts=PITCHOVER_STARTS,
     free); the best of those, as a warm start, is solved again with the speed free, and
     the better of that and the direct solve is returned. On ascent200 with
     HermiteSimpson(40) the direct solve gives 4800.9 m/s at the 300 m/s bound, the
-    starts 4806.9 m/s at 141.5 m/s. ``starts=()`` is the direct solve alone.
+    starts 4806.9 m/s at 141.5 m/s. It is the best of these starts, not a global optimum:
+    ascent200's local optima lie within 8 m/s of each other (4807.5 m/s at 65.6 m/s from a
+    start at 50 m/s). ``starts=()`` is the direct solve alone.
     """
     bad = [f for f in starts if not 0.0 <= f <= 1.0]
     if bad:
@@ -328,9 +330,10 @@ def best_gravity_turn(problem: Problem, method=None, starts=PITCHOVER_STARTS,
     if not any(ph.ends_at_pitchover for ph in plan_phases(problem, "gravity_turn")):
         return direct  # no vertical rise: no pitch-over speed to choose
     lo, hi = problem.pitchover_speed_bounds
-    lo = max(lo, problem.initial.speed)
+    lo = max(lo, problem.initial.speed + 1e-3)  # as the optimizer bounds it
+    speeds = sorted({lo + f * (hi - lo) for f in starts}) if hi > lo else []
     pinned = [solve(problem.replace(pitchover_speed_bounds=(v, v)), method, "gravity_turn",
-                    **solve_options) for v in (lo + f * (hi - lo) for f in starts)]
+                    **solve_options) for v in speeds]
     sense = parse_objective(problem.objective)[0]
     converged = [p for p in pinned if p.success]
     if not converged:
