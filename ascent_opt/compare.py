@@ -23,6 +23,7 @@ Trajectories and Aerodynamics", slide "Typical velocity loss due to drag during 
 336 / 474 / 581 m/s for T/W = 2 / 3 / 4 at C_D S / m = 0.0002 m^2/kg).
 """
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 
@@ -334,30 +335,31 @@ def best_gravity_turn(problem: Problem, method=None, starts=PITCHOVER_STARTS,
     speeds = sorted({lo + f * (hi - lo) for f in starts}) if hi > lo else []
     pinned = [solve(problem.replace(pitchover_speed_bounds=(v, v)), method, "gravity_turn",
                     **solve_options) for v in speeds]
-    sense = parse_objective(problem.objective)[0]
-    converged = [p for p in pinned if p.success]
-    if not converged:
+    if not pinned:
         return direct
-    start = (max if sense == "maximize" else min)(converged, key=lambda p: p.objective)
+    start = functools.reduce(lambda a, b: b if _better(b, a) else a, pinned)
     return _not_worse_than(direct, start, solve_options)
+
+
+def _better(a, b):
+    """Whether Solution ``a`` converged to a better objective than ``b`` (or ``b`` failed),
+    in the sense of ``a``'s problem (maximize or minimize)."""
+    if not a.success:
+        return False
+    if not b.success:
+        return True
+    maximize = parse_objective(a.problem.objective)[0] == "maximize"
+    return a.objective > b.objective if maximize else a.objective < b.objective
 
 
 def _not_worse_than(sol, restricted, solve_options):
     """``sol``, or when ``restricted`` (the solution of a restriction of its problem) is
     better, ``sol``'s problem solved again warm-started from ``restricted``, if that
     converges to something better."""
-    sense = parse_objective(sol.problem.objective)[0]
-
-    def better(a, b):  # a is a better converged solution than b
-        if not a.success:
-            return False
-        return not b.success or (a.objective > b.objective if sense == "maximize"
-                                 else a.objective < b.objective)
-
-    if not better(restricted, sol) or restricted.resimulation is None:
+    if not _better(restricted, sol) or restricted.resimulation is None:
         return sol
     again = solve(sol.problem, sol.method, sol.steering, warm_start=restricted, **solve_options)
-    return again if better(again, sol) else sol
+    return again if _better(again, sol) else sol
 
 
 def method_text(method):
