@@ -101,6 +101,39 @@ class Limits:
 
 
 @dataclass(frozen=True)
+class Verification:
+    """How closely the independent re-flight of an optimum must meet the problem for the
+    solve to count as verified (see :mod:`ascent_opt.verify`).
+
+    Parameters
+    ----------
+    path_limit : float
+        Relative excess allowed over any path limit between nodes (0.01: 1 %).
+    target : float
+        Relative miss allowed on any target and on the objective (1e-3: 0.1 % of the
+        target value; of a reference magnitude where the target is near zero).
+    angle : float
+        Absolute miss allowed on angle targets (deg).
+    max_refinements : int
+        Mesh refinements a default solve may make to reach a verified solution.
+    """
+
+    path_limit: float = 0.01
+    target: float = 1e-3
+    angle: float = 0.1
+    max_refinements: int = 6
+
+    def __post_init__(self):
+        positive("verification.path_limit", self.path_limit)
+        positive("verification.target", self.target)
+        positive("verification.angle", self.angle, "deg")
+        n = self.max_refinements
+        if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 20:
+            raise ProblemError(f"verification.max_refinements = {n!r}: must be an integer "
+                               "in [0, 20]")
+
+
+@dataclass(frozen=True)
 class InitialState:
     """State at t = 0 for the flat-earth model (the round model starts on the pad)."""
 
@@ -239,6 +272,7 @@ class Problem:
     guidance: Guidance = field(default_factory=Guidance)
     limits: Limits = field(default_factory=Limits)
     target: Target = field(default_factory=Target)
+    verification: Verification = field(default_factory=Verification)
     steering: str = "gravity_turn"
     objective: str = "maximize final_mass"
     stop_altitude: float | None = None
@@ -320,6 +354,7 @@ _SECTIONS = {
     "guidance": Guidance,
     "limits": Limits,
     "target": Target,
+    "verification": Verification,
 }
 
 
