@@ -14,9 +14,15 @@ Every quantity IPOPT sees is scaled to order one here, from physical
 references and the simulated initial guess; the user never sees a scale.
 """
 
+import contextlib
 import math
+import os
+import re
+import sys
+import tempfile
 import time
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -25,12 +31,16 @@ from . import points
 from . import simulate as sim
 from .dynamics import LOSS_RATES
 from .earth import launch_azimuth
+from .pathlimits import active
 from .phases import PhasePlan, plan_phases
-from .problem import Problem, parse_objective
+from .problem import STEERING, Problem, parse_objective
+from .refine import refine_until_verified, solution_trajectory
 from .signals import names
 from .solution import PhaseResult, Solution, SolveError
 from .targets import final_conditions, speed_altitude
 from .transcription import HermiteSimpson, Radau, Trapezoidal
+from .validation import ProblemError
+from .verify import Verdict, failed, verify
 
 #: IPOPT defaults. The adaptive barrier update takes 17-33 iterations on the bundled
 #: problems where the monotone one takes 21-108, depending on the initial guess.
@@ -317,19 +327,12 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         C.add(f"dynamics ({ph.name})", disc.defects / ca.DM(scale[free]), 0.0, 0.0)
         defect_blocks.append((i, C.blocks[-1][1], scale, free))
         t_pts = t0_phase + disc.points_tau * T
-        for out_name, limit_value, label, unit, unit_scale in (
-            ("dynamic_pressure", lim.max_dynamic_pressure, "q exceeds max_dynamic_pressure",
-             "kPa", 1e3),
-            ("load_factor", lim.max_load_factor, "load factor exceeds max_load_factor", "g", 1.0),
-            ("load_factor_axial", lim.max_axial_load_factor,
-             "axial load factor exceeds max_axial_load_factor", "g", 1.0),
-        ):
-            if math.isfinite(limit_value) and not ph.coast:
-                limit(label, disc.rates[out_name] / limit_value, -np.inf, 1.0,
-                      scale=limit_value / unit_scale, times=t_pts, unit=unit)
-        if math.isfinite(lim.max_q_alpha) and ph.steer:
-            limit("q alpha exceeds max_q_alpha", disc.rates["q_alpha"] / lim.max_q_alpha,
-                  -1.0, 1.0, scale=lim.max_q_alpha, times=t_pts, unit="Pa rad")
+        for pl in active(lim):
+            if ph.coast or (pl.steered_only and not ph.steer):
+                continue
+            value = pl.value(lim)
+            limit(pl.label, disc.rates[pl.output] / value, -1.0 if pl.two_sided else -np.inf,
+                  1.0, scale=value / pl.per_unit, times=t_pts, unit=pl.unit)
         if not flat:
             C.add("altitude below the surface", disc.rates["altitude"] / phys[0], 0.0, np.inf,
                   scale=phys[0], times=t_pts, unit="m")
@@ -417,14 +420,15 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
 
 
 def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt=None,
-          warm_start=None, continuation="auto", mesh_tolerance=None, max_refinements=6,
-          raise_on_failure=False, resimulate=True, log_file=None, progress=None):
-    """Solve the optimal ascent of ``problem``.
+          warm_start=None, continuation="auto", refine=True, mesh_tolerance=None,
+          max_refinements=None, raise_on_failure=False, resimulate=True, log_file=None,
+          progress=None):
+    """Solve the optimal ascent of ``problem`` and verify it by an independent re-flight.
 
     Parameters
     ----------
     method : Trapezoidal, HermiteSimpson or Radau, or one per phase
-        Transcription (default :func:`default_method`).
+        Transcription (default :func:`default_method`): the first mesh.
     steering : str
         Override ``problem.steering``: ``gravity_turn``, ``free`` or ``vertical``.
     objective : callable
@@ -434,20 +438,31 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
         ``drag_loss``, ``steering_loss``, ``total_loss``), SI units. Replaces
         ``problem.objective``; ``Solution.objective`` is then its value.
     ipopt : dict
-        IPOPT options merged over the defaults (tol 1e-8).
+        IPOPT options merged over the defaults (tol 1e-8); names are checked.
     warm_start : Solution
         An earlier solution (any steering mode), re-flown, is the initial guess.
     continuation : str
-        Free steering only. ``"always"``: first solve the cheap optimal gravity
-        turn (pitch-over and throttle), then continue from it into free steering;
-        ``"auto"`` (default): solve directly and continue only if that fails;
-        ``"never"``.
+        Free steering on the flat model only. ``"always"``: first solve the cheap
+        optimal gravity turn (pitch-over and throttle), then continue from it into free
+        steering; ``"auto"`` (default): solve directly and continue only if that fails;
+        ``"never"``. A continuation never replaces a failure by an error.
+    refine : bool
+        ``True`` (default): while the solution is converged but not verified (its
+        re-flight misses a path limit, a target or the objective), split the mesh
+        intervals where the error estimate is largest or where the re-flight exceeds a
+        limit, and solve again from the last solution; at most ``max_refinements``
+        passes (default ``problem.verification.max_refinements``). A refinement that no
+        longer reduces the misses stops as *stalled*. ``refinement`` and
+        ``mesh_history`` say how it went.
     mesh_tolerance : float
-        Refine the mesh until every interval's error estimate (the relative miss of
-        an explicit integration across it, :func:`ascent_opt.simulate.interval_errors`)
-        is below this, splitting the intervals above it, at most ``max_refinements``
-        times; each pass starts from the last solution. ``mesh_errors`` and
-        ``mesh_history`` report the estimates.
+        Also refine until every interval's error estimate (the relative miss of an
+        explicit integration across it, :func:`ascent_opt.simulate.interval_errors`)
+        is below this.
+    resimulate : bool
+        Re-fly the optimum with CVODES and verify it (default). ``False`` leaves the
+        outcome ``unverified``, which is not a success.
+    raise_on_failure : bool
+        Raise :class:`SolveError` unless the solution is verified.
     log_file : str
         Write IPOPT's log to this file (nothing is printed on stdout).
     progress : bool or callable
@@ -457,72 +472,119 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
     Returns
     -------
     Solution
-        ``success`` only if IPOPT converged; otherwise ``status`` and ``diagnosis``.
+        ``success`` only if verified; ``verdict`` names every miss or IPOPT's failure.
     """
     method = method or default_method(problem)
-    steering = steering or problem.steering
+    steering = _checked_steering(problem, steering)
+    ipopt = _checked_ipopt(ipopt)
+    if mesh_tolerance is not None and not (isinstance(mesh_tolerance, (int, float))
+                                           and mesh_tolerance > 0):
+        raise ProblemError(f"mesh_tolerance = {mesh_tolerance!r}: must be a positive number")
+    budget = problem.verification.max_refinements if max_refinements is None else max_refinements
     kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "progress": progress}
-    if steering == "free" and warm_start is None and continuation == "always":
-        warm_start = solve(problem, method, "gravity_turn", continuation="never", **kw)
-        if not warm_start.success:
+    can_continue = steering == "free" and warm_start is None and problem.model == "flat"
+    if can_continue and continuation == "always":
+        warm_start = solve(problem, method, "gravity_turn", continuation="never", refine=False,
+                           **kw)
+        if not warm_start.converged:
             warm_start = None
     sol = _solve_once(problem, method, steering, warm_start, resimulate, **kw)
-    if not sol.success and steering == "free" and warm_start is None and continuation == "auto":
-        sol = solve(problem, method, steering, continuation="always", resimulate=resimulate,
-                    **kw)
-    if mesh_tolerance is not None and sol.success:
-        sol = _refine(sol, mesh_tolerance, max_refinements, kw)
-    if resimulate and sol.resimulation is None and sol.success:
-        sol = _with_resimulation(sol)
-    if not sol.success and raise_on_failure:
+    if not sol.converged and can_continue and continuation == "auto":
+        again = solve(problem, method, steering, continuation="always", refine=False,
+                      resimulate=resimulate, **kw)
+        if again.converged:
+            sol = again
+    if sol.converged and resimulate and (refine or mesh_tolerance is not None):
+        sol = refine_until_verified(sol, mesh_tolerance,
+                                    budget if refine else max_refinements or 6, _resolve(kw))
+    if raise_on_failure and not sol.success:
         raise SolveError(sol)
     return sol
 
 
-def _refine(sol, tol, max_refinements, kw):
-    """Split the intervals whose error estimate exceeds ``tol`` and solve again."""
-    history = []
-    for _ in range(max_refinements + 1):
-        errors = sim.interval_errors(sol)
-        worst = max(float(e.max()) for e in errors)
-        history.append((sum(len(m.state_tau) for m in sol.method), worst))
-        sol = replace(sol, mesh_errors=tuple(float(e.max()) for e in errors),
-                      mesh_history=tuple(history))
-        if worst <= tol or len(history) > max_refinements:
-            return sol
-        if len(history) > 1 and worst >= history[-2][1]:
-            return sol  # stalled: the estimate is at the floor of the explicit integration
-        methods = tuple(m.refined(np.flatnonzero(e > tol)) if e.max() > tol else m
-                        for m, e in zip(sol.method, errors, strict=True))
-        guess = _guess(sol.problem, sol.plan, sol.steering, _solution_trajectory(sol))
-        nxt = _solve_once(sol.problem, methods, sol.steering, None, False, guess=guess,
-                          **{k: v for k, v in kw.items()})
-        if not nxt.success:
-            return replace(nxt, mesh_history=tuple(history))
-        sol = nxt
-    return sol
+def _resolve(kw):
+    """``solve_on(sol, methods) -> Solution``: a solve on a new mesh from ``sol``."""
+    def solve_on(sol, methods):
+        guess = _guess(sol.problem, sol.plan, sol.steering, solution_trajectory(sol))
+        return _solve_once(sol.problem, methods, sol.steering, None, True, guess=guess, **kw)
+    return solve_on
 
 
-def _solution_trajectory(sol):
-    """The collocated solution as a Trajectory (states and controls at the state nodes),
-    to start the next mesh from."""
-    from .trajectory import Event, Trajectory
+def _checked_steering(problem, steering):
+    if steering is None:
+        return problem.steering
+    if steering not in STEERING:
+        raise ProblemError(f"steering = {steering!r}: must be one of "
+                           + ", ".join(map(repr, STEERING)))
+    return steering
 
-    times, phase, series, events = [], [], {}, []
-    for i, (ph, res) in enumerate(zip(sol.plan, sol.phases, strict=True)):
-        times.append(res.time)
-        phase.append(np.full(len(res.time), i))
-        for n, v in res.states.items():
-            series.setdefault(n, []).append(v)
-        for n, v in res.controls.items():
-            series.setdefault(n, []).append(np.interp(res.time, res.control_time, v))
-        if ph.ends_at_pitchover:
-            events.append(Event("pitchover", float(res.time[-1])))
-        if not ph.coast and not ph.ends_at_pitchover:
-            events.append(Event("burnout", float(res.time[-1])))
-    series = {n: np.concatenate(v) for n, v in series.items()}
-    return Trajectory(sol.problem.model, np.concatenate(times), series, np.concatenate(phase),
-                      tuple(p.name for p in sol.plan), tuple(events), sol.losses)
+
+def _checked_ipopt(options):
+    """IPOPT options as given; an unknown name or a value IPOPT refuses is a ProblemError
+    naming the option (IPOPT itself would print its manual page on stdout)."""
+    if options is None:
+        return None
+    if not isinstance(options, dict):
+        raise ProblemError(f"ipopt = {options!r}: give a dict of IPOPT options")
+    for name, value in options.items():
+        problem = _ipopt_option_problem(str(name), value if isinstance(value, (int, float, str))
+                                        else repr(value))
+        if problem:
+            raise ProblemError(f"ipopt option {name} = {value!r}: {problem}")
+    return options
+
+
+@lru_cache(maxsize=256)
+def _ipopt_option_problem(name, value):
+    """Why IPOPT refuses ``name = value`` ("" if it accepts it), from a probe solver."""
+    x = ca.SX.sym("x")
+    with _captured_stdout() as captured:
+        try:
+            ca.nlpsol("probe", "ipopt", {"x": x, "f": x**2}, {
+                "print_time": False, "ipopt": {"print_level": 0, "sb": "yes", name: value}})
+            return ""
+        except RuntimeError as e:
+            message = str(e)
+    text = captured["text"]
+    if "No such IPOPT option" in message:
+        return "not an IPOPT option"
+    if "type mismatch" in message:
+        return "wrong type for this option"
+    valid = re.findall(r"^\t(\S+) \(", text, flags=re.M)
+    bounds = re.findall(r"^(.*<=? \(.*\) <=?.*)$", text, flags=re.M)
+    if valid:
+        return "not a valid setting; valid: " + ", ".join(valid)
+    if bounds:
+        return f"out of range ({bounds[0].strip()}, default in parentheses)"
+    return "IPOPT refuses this value"
+
+
+@contextlib.contextmanager
+def _captured_stdout():
+    """Redirect the process's stdout (file descriptor 1, where IPOPT writes) to a temp
+    file for the block; the yielded dict holds what was written under ``"text"``."""
+    sys.stdout.flush()
+    saved, captured = os.dup(1), {"text": ""}
+    with tempfile.TemporaryFile(mode="w+") as tmp:
+        os.dup2(tmp.fileno(), 1)
+        try:
+            yield captured
+        finally:
+            _flush_c_stdout()
+            os.dup2(saved, 1)
+            os.close(saved)
+            tmp.seek(0)
+            captured["text"] = tmp.read()
+
+
+def _flush_c_stdout():
+    """Flush C's stdio buffer (IPOPT prints through it)."""
+    import ctypes
+
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no C library to flush (not on POSIX)
+        pass
 
 
 class _Progress(ca.Callback):
@@ -599,15 +661,19 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
     solve_s = time.perf_counter() - t1
     stats = solver.stats()
     status = stats.get("return_status", "unknown")
-    success = bool(stats.get("success", False)) and status in (
+    converged = bool(stats.get("success", False)) and status in (
         "Solve_Succeeded", "Solved_To_Acceptable_Level")
-    sol = _solution(problem, method, steering, plan, built, res, status, success,
+    sol = _solution(problem, method, steering, plan, built, res, status, converged,
                     iteration_count(stats, opts["max_iter"]), build_s, solve_s)
-    if not success:
+    sol = replace(sol, objective_function=objective)
+    if not converged:
         found = _elastic_diagnosis(problem, method, steering, opts)
         if found:
             sol = replace(sol, diagnosis=found)
-    return _with_resimulation(sol) if resimulate and success else sol
+        return replace(sol, verdict=failed(status, sol.diagnosis))
+    if not resimulate:
+        return replace(sol, verdict=Verdict("unverified", ("not re-flown (resimulate=False)",)))
+    return _with_resimulation(sol)
 
 
 #: IPOPT statuses returned before the first iteration: CasADi then leaves ``iter_count``
@@ -624,7 +690,7 @@ def iteration_count(stats, max_iter):
     return count
 
 
-def _solution(problem, method, steering, plan, built, res, status, success, iters, build_s,
+def _solution(problem, method, steering, plan, built, res, status, converged, iters, build_s,
               solve_s):
     from .losses import LossBudget
 
@@ -670,9 +736,9 @@ def _solution(problem, method, steering, plan, built, res, status, success, iter
                         q["steering_loss_rate"], rotation, v_end - v0_rel)
     has_rise = any(p.ends_at_pitchover for p in plan)
     kick = any(p.kick_after for p in plan)
-    diagnosis = () if success else _diagnose(built, np.asarray(res["g"]).ravel(), z)
+    diagnosis = () if converged else _diagnose(built, np.asarray(res["g"]).ravel(), z)
     return Solution(
-        problem, methods, steering, success, status, iters, float(val["objective"].ravel()[0]),
+        problem, methods, steering, converged, status, iters, float(val["objective"].ravel()[0]),
         build_s, solve_s, tuple(phases), plan,
         float(val["v_po"].ravel()[0]) if has_rise else None,
         math.degrees(float(val["delta"].ravel()[0])) if kick else None,
@@ -741,18 +807,16 @@ def _guess_from_solution(problem, sol, steering):
 
 
 def _with_resimulation(sol):
-    """Re-fly the optimal controls with CVODES; record terminal miss and path violations."""
+    """Re-fly the optimal controls with CVODES and give the verdict: the terminal miss,
+    the worst path-limit excess between nodes, each target and the objective."""
     traj = sim.fly_controls(sol)
     err = {n: float(traj[n][-1] - v) for n, v in sol.final.items()}
     lim = sol.problem.limits
-    worst = -np.inf
-    for out_name, limit in (("dynamic_pressure", lim.max_dynamic_pressure),
-                            ("load_factor", lim.max_load_factor),
-                            ("load_factor_axial", lim.max_axial_load_factor)):
-        if math.isfinite(limit):
-            worst = max(worst, float(np.max(traj[out_name]) / limit - 1.0))
-    return replace(sol, resimulation=traj, resim_final_error=err,
-                   resim_max_path_violation=max(worst, 0.0) if np.isfinite(worst) else 0.0)
+    worst = max((float(np.max(pl.excess(traj[pl.output], lim))) for pl in active(lim)),
+                default=0.0)
+    sol = replace(sol, resimulation=traj, resim_final_error=err,
+                  resim_max_path_violation=max(worst, 0.0))
+    return replace(sol, verdict=verify(sol, traj))
 
 
 __all__ = ["HermiteSimpson", "Radau", "Trapezoidal", "solve", "Solution", "SolveError",

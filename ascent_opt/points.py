@@ -6,7 +6,6 @@ constants, and only the outputs the NLP constrains. :func:`columnwise` applies i
 every column of the state and control matrices at once, as elementwise MX operations.
 """
 
-import math
 from functools import lru_cache
 
 import casadi as ca
@@ -14,6 +13,7 @@ import numpy as np
 
 from . import simulate as sim
 from .dynamics import LOSS_RATES
+from .pathlimits import active
 from .problem import parse_objective
 
 
@@ -107,12 +107,8 @@ def unit_directions(us, flat):
 def nlp_outputs(problem, plan, objective):
     """Names of the model outputs the NLP needs at its points: the path limits in force
     and, for objectives that integrate them, the loss rates."""
-    lim = problem.limits
-    out = [k for k, v in (("dynamic_pressure", lim.max_dynamic_pressure),
-                          ("load_factor", lim.max_load_factor),
-                          ("load_factor_axial", lim.max_axial_load_factor)) if math.isfinite(v)]
-    if math.isfinite(lim.max_q_alpha) and any(ph.steer for ph in plan):
-        out.append("q_alpha")
+    out = [pl.output for pl in active(problem.limits)
+           if not pl.steered_only or any(ph.steer for ph in plan)]
     if problem.model == "round":
         out.append("altitude")
     if objective is not None or parse_objective(problem.objective)[1] == "total_loss":

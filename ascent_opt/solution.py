@@ -23,15 +23,35 @@ class PhaseResult:
     costates: dict | None = None  # at point_time (Radau only; NaN for held states)
     hamiltonian: np.ndarray | None = None
 
+    def __post_init__(self):
+        self.freeze()
+
+    def freeze(self):
+        """Make every array read-only (results are immutable)."""
+        for a in (self.time, self.control_time, self.point_time, self.hamiltonian):
+            if isinstance(a, np.ndarray):
+                a.setflags(write=False)
+        for d in (self.states, self.controls, self.point_states, self.outputs,
+                  self.costates or {}):
+            for a in d.values():
+                if isinstance(a, np.ndarray):
+                    a.setflags(write=False)
+
 
 @dataclass(frozen=True)
 class Solution:
-    """A solved (or failed) optimal ascent. Failure is data: read ``status``, ``diagnosis``."""
+    """A solved (or failed) optimal ascent. Failure is data: read ``verdict``.
+
+    ``success`` is True only for a *verified* solution: IPOPT converged (``converged``)
+    and the independent re-flight meets every path limit and target within the
+    problem's tolerances (:mod:`ascent_opt.verify`). ``outcome`` says which of
+    ``verified``, ``inaccurate``, ``failed`` or ``unverified`` it is.
+    """
 
     problem: Problem
     method: tuple  # the transcription of each phase
     steering: str
-    success: bool
+    converged: bool  # IPOPT converged on the mesh (not yet a verified answer)
     status: str
     iterations: int
     objective: float  # in the unit of the objective quantity, sign as stated
@@ -47,8 +67,32 @@ class Solution:
     resim_final_error: dict = field(default_factory=dict)
     resim_max_path_violation: float = math.nan
     mesh_errors: tuple = ()  # largest relative defect of an explicit integration, per phase
-    mesh_history: tuple = ()  # (nodes, largest error) per mesh-refinement pass
+    mesh_history: tuple = ()  # (nodes, largest error, worst miss / allowed) per pass
+    verdict: object = None  # ascent_opt.verify.Verdict
+    refinement: str = ""  # how the mesh refinement ended, in words ("" if none)
+    objective_function: object = field(default=None, repr=False)  # a callable objective
     raw: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        for a in (a for a in self.raw.values() if isinstance(a, np.ndarray)):
+            a.setflags(write=False)
+        for ph in self.phases:
+            ph.freeze()
+
+    def __setstate__(self, state):  # unpickled arrays come back writable
+        self.__dict__.update(state)
+        self.__post_init__()
+
+    @property
+    def success(self):
+        """True only if verified: converged and re-flown within every tolerance."""
+        return self.verdict is not None and self.verdict.success
+
+    @property
+    def outcome(self):
+        """``verified``, ``inaccurate``, ``failed`` or ``unverified``."""
+        return self.verdict.outcome if self.verdict is not None else (
+            "unverified" if self.converged else "failed")
 
     @property
     def final(self):
@@ -81,8 +125,12 @@ class Solution:
         f = self.final
         end = self.phases[-1].outputs
         speed = f["V"] if "V" in f else float(end["speed"][-1])
+        verdict = self.verdict
         d = {
             "success": bool(self.success),
+            "outcome": self.outcome,
+            "verdict": verdict.text() if verdict is not None else self.outcome,
+            "converged": bool(self.converged),
             "status": self.status,
             "iterations": int(self.iterations),
             "objective": float(self.objective),
@@ -90,6 +138,8 @@ class Solution:
             "method": repr(self.method[0]) if len(set(self.method)) == 1
             else [repr(m) for m in self.method],
             "mesh_errors": list(self.mesh_errors),
+            "mesh_history": [list(h) for h in self.mesh_history],
+            "refinement": self.refinement,
             "steering": self.steering,
             "build_seconds": self.build_seconds,
             "solve_seconds": self.solve_seconds,
@@ -105,7 +155,8 @@ class Solution:
             "pitchover_speed": self.pitchover_speed,
             "pitchover_angle": self.pitchover_angle,
             "losses": self.losses.as_dict(),
-            "resim_final_error": self.resim_final_error,
+            "checks": [] if verdict is None else [c.as_dict() for c in verdict.checks],
+            "resim_final_error": dict(self.resim_final_error),
             "resim_max_path_violation": self.resim_max_path_violation,
             "diagnosis": list(self.diagnosis),
         }
@@ -113,8 +164,11 @@ class Solution:
 
 
 class SolveError(RuntimeError):
-    """Raised by :func:`solve` with ``raise_on_failure=True``; ``.solution`` holds the data."""
+    """Raised by :func:`solve` with ``raise_on_failure=True`` for any solve that is not
+    verified; ``.solution`` holds the data."""
 
     def __init__(self, solution):
-        super().__init__(f"IPOPT: {solution.status}; " + "; ".join(solution.diagnosis))
+        verdict = solution.verdict
+        super().__init__(verdict.text() if verdict is not None else
+                         f"IPOPT: {solution.status}; " + "; ".join(solution.diagnosis))
         self.solution = solution

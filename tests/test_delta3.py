@@ -82,7 +82,7 @@ def test_delta3_loss_budget(delta3):
 def test_delta3_methods_agree():
     """Hermite-Simpson on 4 x 30 intervals agrees with the Radau optimum to 0.5 kg."""
     sol = solve(load_problem("delta3"), HermiteSimpson(30), resimulate=False)
-    assert sol.success
+    assert sol.converged
     assert sol.objective == pytest.approx(REFERENCE_MASS, abs=0.5)
 
 
@@ -117,7 +117,7 @@ def test_mesh_refinement_meets_its_tolerance():
     coarse = solve(problem, HermiteSimpson(10), resimulate=False)
     fine = solve(problem, HermiteSimpson(10), mesh_tolerance=1e-6)
     assert fine.success
-    nodes, errors = zip(*fine.mesh_history, strict=True)
+    nodes, errors, _ = zip(*fine.mesh_history, strict=True)
     assert errors[-1] <= 1e-6 < errors[0]
     assert list(nodes) == sorted(nodes)
     assert max(fine.mesh_errors) <= 1e-6

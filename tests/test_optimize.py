@@ -295,7 +295,7 @@ def test_rocket_equation_convergence_order(make, sizes, low, high):
     errors = {"V": [], "h": []}
     for n in sizes:
         sol = solve(problem, make(n), resimulate=False)
-        assert sol.success
+        assert sol.converged
         v, h, _ = rocket_exact(problem, sol.final_time)
         errors["V"].append(abs(sol.final["V"] - v))
         errors["h"].append(abs(sol.final["h"] - h))
@@ -312,7 +312,7 @@ def test_mesh_with_as_many_nodes_as_states(method):
     """Measured before the regression: Trapezoidal(4) converged in 7 iterations, h_f error
     1158 m (the coarse-mesh value of the order test)."""
     sol = solve(rocket(), method, resimulate=False)
-    assert sol.success
+    assert sol.converged
     assert sol.final["m"] == pytest.approx(5e4, rel=1e-6)
     assert sol.final_time == pytest.approx(100.0, rel=1e-6)
 
@@ -440,7 +440,7 @@ def test_costates_match_pontryagin_on_the_rocket_equation():
     ratios = []
     for segments in (4, 8):
         sol = solve(problem, Radau(segments, 4), resimulate=False)
-        assert sol.success
+        assert sol.converged
         ph = sol.phases[0]
         lam, m = ph.costates, ph.point_states["m"]
         assert np.min(throttle_at_points(ph)) > 1 - 1e-5
@@ -467,7 +467,7 @@ def test_hamiltonian_nearly_zero_on_constrained_problems(name, bound, request, g
     (singular arc)."""
     sol = (request.getfixturevalue(name) if name != "goddard_radau"
            else solve(goddard, Radau(20, 4), resimulate=False))
-    assert sol.success
+    assert sol.converged
     ratio = hamiltonian_ratio(sol)
     print(f"{name}: max|H| / scale = {ratio:.2e}")
     assert ratio < bound
@@ -610,8 +610,8 @@ def test_hermite_simpson_with_midpoint_controls_matches_the_opti_peer():
     285.75 s (shared/peers README, casadi-opti N=100)."""
     method = HermiteSimpson(100, midpoint_controls=True)
     assert len(method.control_tau) == 201
-    sol = solve(load_problem("ascent200"), method)
-    assert sol.success
+    sol = solve(load_problem("ascent200"), method, refine=False)
+    assert sol.converged
     assert sol.objective == pytest.approx(5102.38, abs=0.02)
     assert sol.final_time == pytest.approx(285.75, abs=0.02)
     # the throttle chatters node to midpoint on the q arc; re-flown with the parabola

@@ -12,7 +12,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from ascent_opt import HermiteSimpson, load_problem, simulate, solve
-from ascent_opt.compare import LECTURE_DRAG_LOSS, loss_sweep
+from ascent_opt.compare import LECTURE_DRAG_LOSS, loss_sweep, method_text
 from ascent_opt.plotting import (
     axis_label,
     dashboard,
@@ -157,8 +157,8 @@ def test_dashboard_of_solutions_shows_nodes_over_the_reflight(ascent200, two_sta
     assert len(horizontal_limit(n_ax, 5.0)) == 1  # axial limit
     assert max(marker_lines(q_ax)[0].get_ydata()) == pytest.approx(40.0, rel=1e-4)  # active
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert legend[:2] == ["free (HermiteSimpson(intervals=30))",
-                          "gravity turn (HermiteSimpson(intervals=30))"]
+    assert legend[:2] == [f"free ({method_text(free.method)})",
+                          f"gravity turn ({method_text(turn.method)})"]
     assert "collocation points" in legend and "re-flown by CVODES" in legend
     assert fig.get_suptitle() == "ascent200"
     bars = fig.axes[8]

@@ -1,0 +1,170 @@
+"""Mesh refinement toward a verified solution.
+
+A solve whose re-flight misses is solved again on a finer mesh: the intervals split are
+those whose error estimate (:func:`interval_errors`: CVODES across the interval from the
+collocated state at its start, flown with the solution's own control interpolant, as the
+re-flight flies it) is largest, and those where the re-flight exceeds a path limit. The
+refinement stops when the solution is verified, when its budget of passes is spent, or
+when a pass no longer reduces either the error estimate or the worst miss (stalled).
+"""
+
+from dataclasses import replace
+
+import numpy as np
+
+from . import simulate as sim
+from .pathlimits import active
+from .signals import names
+from .trajectory import Event, Trajectory
+
+#: A refinement pass must cut the largest interval error estimate by this factor, and
+#: one of two passes the worst miss (relative to its allowance), or it has stalled.
+STALL_FACTOR = 0.9
+#: Intervals whose error estimate is within this factor of the largest are split when the
+#: re-flight misses a target or the objective.
+SPLIT_FRACTION = 0.2
+
+
+def refine_until_verified(sol, tol, budget, solve_on):
+    """Split mesh intervals and solve again (``solve_on(sol, methods)``) until ``sol`` is
+    verified (and, with ``tol``, every interval's error estimate is below it), the budget
+    of passes is spent or the refinement stalls. Returns the verified solution, or else
+    the pass whose re-flight missed least, the reason the refinement stopped in
+    ``refinement`` and among the verdict's reasons; ``mesh_history`` lists every pass
+    as ``(nodes, largest error estimate, worst miss / allowance)``."""
+    history, best = [], None
+    for k in range(budget + 1):
+        if k == 0 and sol.success and tol is None:
+            return sol  # verified on the first mesh: nothing to refine
+        errors = interval_errors(sol)
+        worst_err = max(float(e.max()) for e in errors)
+        history.append((_nodes(sol.method), worst_err, sol.verdict.worst()))
+        sol = replace(sol, mesh_errors=tuple(float(e.max()) for e in errors))
+        if sol.success and (tol is None or worst_err <= tol):
+            return replace(sol, mesh_history=tuple(history),
+                           refinement=f"verified after {k} refinements" if k else "")
+        if best is None or sol.verdict.worst() <= best.verdict.worst():
+            best = sol
+        if k == budget:
+            why = f"mesh refinement budget spent ({budget} passes, {history[-1][0]} nodes)"
+            return _stopped(best, why, history)
+        why = _stall(history, tol is not None and sol.success)
+        if why:
+            return _stopped(best, why, history)
+        methods = tuple(m.refined(s) if len(s) else m for m, s in
+                        zip(sol.method, _intervals_to_split(sol, errors, tol), strict=True))
+        nxt = solve_on(sol, methods)
+        if not nxt.converged:
+            why = (f"mesh refinement stopped: the solve on {_nodes(methods)} nodes failed "
+                   f"({nxt.status})")
+            return _stopped(best, why, history)
+        sol = nxt
+    return sol
+
+
+def _nodes(methods):
+    return sum(len(m.state_tau) for m in methods)
+
+
+def _stall(history, estimate_only):
+    """Why the refinement has stalled ("" if it has not): the error estimate no longer
+    falls, or two passes in a row have not cut the worst miss by STALL_FACTOR."""
+    if len(history) < 2:
+        return ""
+    (_, e0, _), (n1, e1, _) = history[-2], history[-1]
+    if e1 > STALL_FACTOR * e0:
+        return (f"mesh refinement stalled at {n1} nodes: the error estimate no longer falls "
+                f"({e0:.2g} -> {e1:.2g})")
+    if estimate_only or len(history) < 3:
+        return ""
+    before = min(h[2] for h in history[:-2])
+    if min(history[-1][2], history[-2][2]) > STALL_FACTOR * before:
+        return (f"mesh refinement stalled at {n1} nodes: the error estimate falls "
+                f"({e1:.2g}) but the re-flight's worst miss does not "
+                f"({before:.3g} -> {history[-1][2]:.3g} of its allowance)")
+    return ""
+
+
+def _stopped(sol, why, history):
+    """``sol`` with the reason its refinement ended, added to an unverified verdict."""
+    verdict = sol.verdict
+    if not sol.success and verdict is not None:
+        verdict = replace(verdict, reasons=verdict.reasons + (why,))
+    return replace(sol, refinement=why, verdict=verdict, mesh_history=tuple(history))
+
+
+def _intervals_to_split(sol, errors, tol):
+    """Per phase, the mesh intervals to split: where the error estimate exceeds ``tol``,
+    where the re-flight exceeds a path limit, and, when the re-flight misses a target or
+    the objective, where the error estimate is within SPLIT_FRACTION of the largest."""
+    worst = max(float(e.max()) for e in errors)
+    misses_end = any(not c.ok and not c.name.startswith("max_") for c in sol.verdict.checks)
+    split = []
+    for e in errors:
+        marks = set()
+        if tol is not None:
+            marks |= set(np.flatnonzero(e > tol).tolist())
+        if misses_end:
+            marks |= set(np.flatnonzero(e >= SPLIT_FRACTION * worst).tolist())
+        split.append(marks)
+    flight, allowed = sol.resimulation, sol.problem.verification.path_limit
+    for pl in active(sol.problem.limits):
+        over = pl.excess(flight[pl.output], sol.problem.limits) > 0.5 * allowed
+        for i, (res, method) in enumerate(zip(sol.phases, sol.method, strict=True)):
+            t = flight.time[over & (flight.phase == i)]
+            if t.size:
+                T = max(float(res.time[-1] - res.time[0]), 1e-300)
+                tau = np.clip((t - res.time[0]) / T, 0.0, 1.0 - 1e-12)
+                split[i] |= set(np.searchsorted(method.breaks, tau, side="right") - 1)
+    if not any(split):  # nothing pointed anywhere: split the worst interval of each phase
+        split = [{int(np.argmax(e))} for e in errors]
+    return [np.array(sorted(s), dtype=int) for s in split]
+
+
+def solution_trajectory(sol):
+    """The collocated solution as a Trajectory (states and controls at the state nodes),
+    to start the next mesh from."""
+    times, phase, series, events = [], [], {}, []
+    for i, (ph, res) in enumerate(zip(sol.plan, sol.phases, strict=True)):
+        times.append(res.time)
+        phase.append(np.full(len(res.time), i))
+        for n, v in res.states.items():
+            series.setdefault(n, []).append(v)
+        for n, v in res.controls.items():
+            series.setdefault(n, []).append(np.interp(res.time, res.control_time, v))
+        if ph.ends_at_pitchover:
+            events.append(Event("pitchover", float(res.time[-1])))
+        if not ph.coast and not ph.ends_at_pitchover:
+            events.append(Event("burnout", float(res.time[-1])))
+    series = {n: np.concatenate(v) for n, v in series.items()}
+    return Trajectory(sol.problem.model, np.concatenate(times), series, np.concatenate(phase),
+                      tuple(p.name for p in sol.plan), tuple(events), sol.losses)
+
+
+def interval_errors(solution):
+    """Per phase, the largest state error of each mesh interval: the collocated state at
+    the interval's end against CVODES started from the collocated state at its start and
+    flown with the solution's controls. Each state's error is relative to how much that
+    state changes over the phase (not to its size: an altitude error is measured against
+    the altitude gained, not the Earth radius)."""
+    problem = solution.problem
+    scale = sim.state_scale(problem)
+    out = []
+    for ph, res, method in zip(solution.plan, solution.phases, solution.method, strict=True):
+        model = sim.model_for(problem, ph.stage)
+        X = np.vstack([res.states[n] for n in names(model.states)])
+        t0, T = float(res.time[0]), float(res.time[-1] - res.time[0])
+        kind, tau, w = sim._control_law(problem, ph, res, method, t0)
+        integ = sim._integrators(model, kind, tau)
+        p = sim.stage_parameters(problem, ph.stage, ph.vertical)
+        ref = np.maximum(np.ptp(X, axis=1), 1e-6 * scale)
+        ends = np.searchsorted(method.state_tau, method.breaks)
+        errs = []
+        for j in range(method.count):
+            xa, xb = X[:, ends[j]], X[:, ends[j + 1]]
+            step = integ.step(x0=xa / scale, p=np.concatenate(
+                [[t0 + method.breaks[j] * T, method.widths[j] * T], scale, p, w]))
+            x_int = np.asarray(step["xf"]).ravel() * scale
+            errs.append(float(np.max(np.abs(x_int - xb) / ref)))
+        out.append(np.array(errs))
+    return tuple(out)

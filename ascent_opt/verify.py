@@ -1,0 +1,247 @@
+"""The verdict on a solve: is the optimum real? Checked against its independent re-flight.
+
+A solution is
+
+* ``verified``: IPOPT converged and the CVODES re-flight of its controls, from the
+  initial state, meets every path limit between nodes, every target and the objective
+  within the problem's :class:`~ascent_opt.problem.Verification` tolerances;
+* ``inaccurate``: IPOPT converged on the mesh, but the re-flight misses; each miss is
+  named (``"re-flown q exceeds max_dynamic_pressure by 12.8 % at t = 81.0 s"``);
+* ``failed``: IPOPT did not converge (its status and the most violated constraints);
+* ``unverified``: IPOPT converged and no re-flight was asked for (``resimulate=False``).
+
+Only ``verified`` is a success. Tolerances, by default: 1 % over any path limit; 0.1 %
+of any target and of the objective (of a reference magnitude, 1 % of the Earth radius
+or circular speed, where the value itself is near zero; absolute for eccentricity);
+0.1 deg on angles.
+"""
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import orbit
+from .pathlimits import active
+from .problem import parse_objective
+from .simulate import model_for
+from .targets import speed_altitude
+
+OUTCOMES = ("verified", "inaccurate", "failed", "unverified")
+
+
+@dataclass(frozen=True)
+class Check:
+    """One comparison of the re-flight with the problem.
+
+    ``miss`` and ``allowed`` are in ``unit`` (``%`` for path limits, relative ones).
+    """
+
+    name: str
+    miss: float
+    allowed: float
+    unit: str
+    ok: bool
+    text: str  # the miss in words
+
+    def as_dict(self):
+        return {"name": self.name, "miss": self.miss, "allowed": self.allowed,
+                "unit": self.unit, "ok": self.ok, "text": self.text}
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The outcome of a solve and the reasons: named misses or IPOPT's diagnosis."""
+
+    outcome: str
+    reasons: tuple = ()
+    checks: tuple = ()
+
+    @property
+    def success(self):
+        return self.outcome == "verified"
+
+    def text(self):
+        """One line: the outcome, then the reasons (``;``-separated)."""
+        if self.outcome == "verified":
+            return ("verified: the re-flight meets every path limit and target "
+                    f"({len(self.checks)} checks)")
+        return f"{self.outcome}: " + "; ".join(self.reasons) if self.reasons else self.outcome
+
+    def worst(self):
+        """Largest miss over its allowance among the checks (below 1: all within)."""
+        return max((c.miss / c.allowed for c in self.checks if c.allowed > 0), default=0.0)
+
+    def as_dict(self):
+        return {"outcome": self.outcome, "reasons": list(self.reasons),
+                "checks": [c.as_dict() for c in self.checks]}
+
+
+def failed(status, diagnosis=()):
+    """The verdict of a solve IPOPT did not converge."""
+    return Verdict("failed", (f"IPOPT {status}",) + tuple(diagnosis))
+
+
+def verify(solution, flight) -> Verdict:
+    """Compare the re-flown ``flight`` (a Trajectory) with ``solution``'s problem."""
+    problem = solution.problem
+    tol = problem.verification
+    checks = list(path_limit_checks(problem, flight, tol.path_limit))
+    checks += target_checks(problem, flight, tol)
+    checks += objective_checks(solution, flight, tol.target)
+    checks += ground_checks(problem, flight, tol.target)
+    if not getattr(flight, "success", True):
+        checks.append(Check("re-flight", 1.0, 0.0, "", False,
+                            f"the re-flight ended early: {flight.message}"))
+    reasons = tuple(c.text for c in checks if not c.ok)
+    return Verdict("inaccurate" if reasons else "verified", reasons, tuple(checks))
+
+
+# ---------------------------------------------------------------- the checks
+
+
+def path_limit_checks(problem, flight, allowed):
+    """Every path limit in force against the whole re-flight (between nodes too)."""
+    out = []
+    for pl in active(problem.limits):
+        excess = pl.excess(flight[pl.output], problem.limits)
+        k = int(np.argmax(excess))
+        worst = max(float(excess[k]), 0.0)
+        out.append(Check(pl.field, 100 * worst, 100 * allowed, "%", worst <= allowed,
+                         f"re-flown {pl.label} by {100 * worst:.2f} % at t = "
+                         f"{flight.time[k]:.1f} s ({100 * allowed:g} % allowed)"))
+    return out
+
+
+def final_quantities(problem, x):
+    """Target quantities of a final state ``x`` (SI): altitude, speed and flight-path
+    angle (deg; inertial on the round Earth) and, on the round Earth, the orbit."""
+    model = model_for(problem)
+    speed, altitude = (float(v) for v in speed_altitude(problem, model, ca.DM(x)))
+    if model.kind == "flat":
+        return {"altitude": altitude, "speed": speed,
+                "flight_path_angle": math.degrees(float(x[model.index("gamma")]))}
+    r, v = np.asarray(x[0:3], float), np.asarray(x[3:6], float)
+    mu, R = problem.earth.mu, problem.earth.radius
+    el = orbit.elements_from_state(r, v, mu)
+    a, e = el["a"], el["e"]
+    return {
+        "altitude": altitude, "speed": speed,
+        "flight_path_angle": math.degrees(math.asin(np.dot(r, v) / (np.linalg.norm(r) * speed))),
+        "inclination": math.degrees(el["i"]),
+        "perigee_altitude": a * (1 - e) - R, "apogee_altitude": a * (1 + e) - R,
+        "semi_major_axis": a, "eccentricity": e,
+        "raan": math.degrees(el["raan"]), "argument_of_perigee": math.degrees(el["argp"]),
+    }
+
+
+#: Target fields by kind: angles (deg, absolute), eccentricity (absolute), lengths, speeds.
+ANGLES = ("flight_path_angle", "inclination", "raan", "argument_of_perigee")
+LENGTHS = ("altitude", "perigee_altitude", "apogee_altitude", "semi_major_axis")
+
+
+def target_checks(problem, flight, tol):
+    """Every target set in ``problem.target`` against the re-flight's final state."""
+    tg = problem.target
+    x = _final_state(problem, flight)
+    have = final_quantities(problem, x)
+    R = problem.earth.radius
+    vc = math.sqrt(problem.earth.mu / R)
+    out = []
+    for name, value in have.items():
+        want = getattr(tg, name, None)
+        if want is None:
+            continue
+        lo, hi = (want, want) if np.isscalar(want) else want
+        if name in ("raan", "argument_of_perigee"):  # on the circle
+            miss = abs((value - lo + 180.0) % 360.0 - 180.0)
+        else:
+            miss = max(lo - value, value - hi, 0.0)
+        if name in ANGLES:
+            allowed, unit, shown = tol.angle, "deg", f"{miss:.3g} deg"
+        elif name == "eccentricity":
+            allowed, unit, shown = tol.target, "", f"{miss:.3g}"
+        else:
+            floor = 1e-2 * (R if name in LENGTHS else vc)
+            allowed = tol.target * max(abs(lo), abs(hi), floor)
+            unit = "m" if name in LENGTHS else "m/s"
+            shown = _length(miss) if name in LENGTHS else f"{miss:.3g} m/s"
+        out.append(Check(f"target.{name}", miss, allowed, unit, miss <= allowed,
+                         f"re-flown final {name.replace('_', ' ')} misses target.{name} "
+                         f"by {shown} (re-flown {_value(name, value)})"))
+    return out
+
+
+def objective_checks(solution, flight, rel):
+    """The objective re-flown against its collocated value (relative ``rel``)."""
+    value = reflown_objective(solution, flight)
+    if value is None:
+        return []
+    problem = solution.problem
+    J = float(solution.objective)
+    floor = _objective_floor(problem, solution)
+    miss = abs(value - J) / max(abs(J), floor)
+    return [Check("objective", 100 * miss, 100 * rel, "%", miss <= rel,
+                  f"re-flown objective {value:.6g} differs from the collocated {J:.6g} by "
+                  f"{100 * miss:.3g} % ({100 * rel:g} % allowed)")]
+
+
+def reflown_objective(solution, flight):
+    """The objective quantity of the re-flight (None if it cannot be evaluated)."""
+    problem = solution.problem
+    x = _final_state(problem, flight)
+    q = final_quantities(problem, x)
+    fn = getattr(solution, "objective_function", None)
+    if fn is not None:
+        model = model_for(problem)
+        finals = {s.name: float(x[j]) for j, s in enumerate(model.states)}
+        lo = flight.losses
+        finals.update(final_time=float(flight.time[-1]), total_loss=lo.total_loss,
+                      ideal=lo.ideal, gravity_loss=lo.gravity, drag_loss=lo.drag,
+                      steering_loss=lo.steering)
+        try:
+            return float(fn(finals))
+        except Exception:  # an expression that needs symbols: not checked
+            return None
+    _, qty = parse_objective(problem.objective)
+    return {"final_mass": float(flight["m"][-1]), "final_speed": q["speed"],
+            "final_altitude": q["altitude"], "final_time": float(flight.time[-1]),
+            "total_loss": flight.losses.total_loss}[qty]
+
+
+def ground_checks(problem, flight, rel):
+    """The re-flight stays above the ground after lift-off."""
+    h = np.asarray(flight["altitude"])
+    floor = min(float(h[0]), 0.0) - rel * 1e-2 * problem.earth.radius
+    k = int(np.argmin(h))
+    ok = bool(h[k] >= floor)
+    return [Check("ground", max(floor - float(h[k]), 0.0), 0.0, "m", ok,
+                  f"the re-flight is below the ground by {_length(-float(h[k]))} at t = "
+                  f"{flight.time[k]:.1f} s")] if not ok else []
+
+
+def _final_state(problem, flight):
+    model = model_for(problem)
+    return np.array([float(flight[s.name][-1]) for s in model.states])
+
+
+def _objective_floor(problem, solution):
+    _, qty = parse_objective(problem.objective)
+    R = problem.earth.radius
+    vc = math.sqrt(problem.earth.mu / R)
+    return {"final_mass": 1e-2 * problem.vehicle.liftoff_mass, "final_speed": 1e-2 * vc,
+            "final_altitude": 1e-2 * R, "final_time": 1e-9,
+            "total_loss": 1e-2 * vc}.get(qty, 1e-9)
+
+
+def _length(metres):
+    return f"{metres / 1e3:.3g} km" if abs(metres) >= 1e3 else f"{metres:.3g} m"
+
+
+def _value(name, value):
+    if name in ANGLES:
+        return f"{value:.4g} deg"
+    if name == "eccentricity":
+        return f"{value:.4g}"
+    return _length(value) if name in LENGTHS else f"{value:.6g} m/s"
