@@ -1,6 +1,7 @@
 """Side-by-side comparisons: the free-steering optimum against gravity turns, and loss sweeps.
 
-:func:`compare` solves one problem three ways on the same model and mesh:
+:func:`compare` solves one problem three ways on the same model, from the same mesh (each
+refined until its re-flight verifies it, see :func:`~ascent_opt.optimize.solve`):
 
 * ``free steering``: :func:`~ascent_opt.optimize.solve` with ``steering="free"``,
   the thrust angle a control at every node;
@@ -71,12 +72,14 @@ class ComparisonRow:
     The numbers are the optimizer's: states at the nodes, loss integrals by the
     transcription's quadrature, peaks over the collocation points (where the path
     limits are enforced). ``solution`` holds everything else, including the CVODES
-    re-flight. A failed solve keeps its last iterate's numbers and ``success=False``.
+    re-flight. ``success`` only if the solve is verified (``outcome``); a failed solve
+    keeps its last iterate's numbers.
     """
 
     label: str
     steering: str
     success: bool
+    outcome: str  # verified, inaccurate, failed (ascent_opt.verify)
     status: str
     objective: float
     final_mass: float
@@ -103,7 +106,8 @@ class ComparisonRow:
         t_n, n, h_n = _peak(sol, "load_factor")
         _, n_axial, _ = _peak(sol, "load_factor_axial")
         s = sol.summary()
-        return cls(label, sol.steering, bool(sol.success), sol.status, float(sol.objective),
+        return cls(label, sol.steering, bool(sol.success), sol.outcome, sol.status,
+                   float(sol.objective),
                    float(s["final_mass"]), float(s["final_speed"]), float(s["final_time"]),
                    float(s["final_altitude"]), math.degrees(s["final_flight_path_angle"]),
                    sol.losses.as_dict(), q, t_q, h_q, n, t_n, h_n, n_axial,
@@ -138,7 +142,7 @@ class Comparison:
 
     @property
     def success(self):
-        """True only if every candidate converged."""
+        """True only if every candidate is verified."""
         return all(r.success for r in self.rows)
 
     def __getitem__(self, label):
@@ -161,10 +165,11 @@ class Comparison:
     def table(self):
         """A side-by-side text table: one column per candidate, display units (kPa, km, deg).
 
-        A candidate whose solve failed is headed ``<label> FAILED`` and shows its last
-        iterate; its IPOPT status is printed under the table.
+        A candidate that is not verified is headed ``<label> FAILED`` (IPOPT did not
+        converge: its last iterate) or ``<label> INACCURATE`` (its re-flight misses); the
+        reasons are printed under the table.
         """
-        heads = [r.label if r.success else f"{r.label} FAILED" for r in self.rows]
+        heads = [r.label if r.success else f"{r.label} {r.outcome.upper()}" for r in self.rows]
         lines = [(name, [fmt(r) for r in self.rows]) for name, fmt in _TABLE_LINES]
         w0 = max(len(name) for name, _ in lines)
         widths = [max(len(h), *(len(cells[i]) for _, cells in lines), 10)
@@ -176,8 +181,10 @@ class Comparison:
                                                  for c, w in zip(cells, widths, strict=True)))
         for r in self.rows:
             if not r.success:
-                out.append(f"{r.label}: IPOPT {r.status}")
-                out += [f"  {d}" for d in r.solution.diagnosis]
+                verdict = r.solution.verdict
+                out.append(f"{r.label}: {r.outcome} (IPOPT {r.status})")
+                out += [f"  {d}" for d in (verdict.reasons if verdict is not None else
+                                           r.solution.diagnosis)]
         return "\n".join(out)
 
     def to_dict(self):
@@ -204,7 +211,7 @@ def _num(x, fmt, scale=1.0):
 
 
 _TABLE_LINES = (
-    ("converged", lambda r: "yes" if r.success else "NO"),
+    ("verdict", lambda r: r.outcome),
     ("objective", lambda r: _num(r.objective, ".6g")),
     ("final mass [kg]", lambda r: _num(r.final_mass, ".1f")),
     ("final speed [m/s]", lambda r: _num(r.final_speed, ".1f")),
@@ -271,7 +278,7 @@ PITCHOVER_STARTS = (0.25, 0.5, 0.75)
 def compare(problem: Problem, hand_picked=None, method=None, pitchover_starts=PITCHOVER_STARTS,
             **solve_options) -> Comparison:
     """Solve ``problem`` with free steering, as the best gravity turn and (optionally) as a
-    hand-picked gravity turn, all on the same model and mesh.
+    hand-picked gravity turn, all on the same model and from the same mesh.
 
     Parameters
     ----------
@@ -294,7 +301,7 @@ def compare(problem: Problem, hand_picked=None, method=None, pitchover_starts=PI
     -------
     Comparison
         ``rows`` in the order free steering, best gravity turn, hand-picked;
-        ``success`` only if all converged.
+        ``success`` only if every candidate is verified.
     """
     pinned = hand_picked_problem(problem, hand_picked) if hand_picked is not None else None
     solutions = [solve(problem, method, "free", **solve_options),
@@ -342,14 +349,19 @@ def best_gravity_turn(problem: Problem, method=None, starts=PITCHOVER_STARTS,
 
 
 def _better(a, b):
-    """Whether Solution ``a`` converged to a better objective than ``b`` (or ``b`` failed),
-    in the sense of ``a``'s problem (maximize or minimize)."""
-    if not a.success:
+    """Whether Solution ``a`` is better than ``b``: verified beats converged beats failed,
+    then the better objective in the sense of ``a``'s problem (maximize or minimize)."""
+    rank_a, rank_b = (_rank(s) for s in (a, b))
+    if rank_a != rank_b:
+        return rank_a > rank_b
+    if not a.converged:
         return False
-    if not b.success:
-        return True
     maximize = parse_objective(a.problem.objective)[0] == "maximize"
     return a.objective > b.objective if maximize else a.objective < b.objective
+
+
+def _rank(sol):
+    return 2 if sol.success else 1 if sol.converged else 0
 
 
 def _not_worse_than(sol, restricted, solve_options):

@@ -18,8 +18,10 @@ import contextlib
 import math
 import os
 import re
+import signal
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
@@ -657,7 +659,8 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
     solver = ca.nlpsol("ascent", "ipopt", built.nlp, nlp_opts)
     build_s = time.perf_counter() - t0
     t1 = time.perf_counter()
-    res = solver(x0=built.x0, lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg)
+    with interruptible():
+        res = solver(x0=built.x0, lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg)
     solve_s = time.perf_counter() - t1
     stats = solver.stats()
     status = stats.get("return_status", "unknown")
@@ -674,6 +677,30 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
     if not resimulate:
         return replace(sol, verdict=Verdict("unverified", ("not re-flown (resimulate=False)",)))
     return _with_resimulation(sol)
+
+
+@contextlib.contextmanager
+def interruptible():
+    """Ctrl-C during an IPOPT solve stops it at IPOPT's next check and raises
+    KeyboardInterrupt once the solver has returned (CasADi alone would turn the interrupt
+    into a failed status and carry on); further Ctrl-C meanwhile are ignored."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    hit = []
+
+    def stop(signum, frame):
+        hit.append(signum)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        raise KeyboardInterrupt  # CasADi catches it and stops IPOPT
+
+    previous = signal.signal(signal.SIGINT, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if hit:
+        raise KeyboardInterrupt
 
 
 #: IPOPT statuses returned before the first iteration: CasADi then leaves ``iter_count``
@@ -777,7 +804,8 @@ def _elastic_diagnosis(problem, method, steering, opts):
     opts = {**opts, "max_iter": min(int(opts.get("max_iter", 500)), 500)}
     solver = ca.nlpsol("elastic", "ipopt", built.nlp, {"ipopt": opts, "print_time": False,
                                                          "error_on_fail": False})
-    res = solver(x0=built.x0, lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg)
+    with interruptible():
+        res = solver(x0=built.x0, lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg)
     if not solver.stats().get("success", False):
         return ()
     z = np.asarray(res["x"]).ravel()

@@ -151,7 +151,7 @@ def test_table_has_one_column_per_candidate(result):
     q = [float(c) for c in cells("max q [kPa]")]
     assert q == pytest.approx([r.max_q / 1e3 for r in result.rows], abs=0.006)
     assert cells("pitch-over angle [deg]")[0] == "-"  # free steering has no kick
-    assert cells("converged") == ["yes", "yes", "yes"]
+    assert cells("verdict") == ["verified", "verified", "verified"]
     assert "-0.0" not in text
 
 
@@ -177,8 +177,8 @@ def test_a_failed_candidate_is_marked(result, problem):
     assert not broken.success
     text = broken.table()
     assert "hand-picked FAILED" in text.splitlines()[1]
-    assert re.search(r"^converged\s+yes\s+yes\s+NO$", text, re.M)
-    assert f"hand-picked: IPOPT {failed.status}" in text
+    assert re.search(r"^verdict\s+verified\s+verified\s+failed$", text, re.M)
+    assert f"hand-picked: failed (IPOPT {failed.status})" in text
 
 
 def test_hand_picked_inputs(problem):
@@ -244,7 +244,7 @@ def test_cli_compare_json_csv_and_plot(tmp_path, capsys):
     assert totals[0] < totals[1] < totals[2]
     assert doc["source"].endswith("ascent200.toml")
     lines = out.read_text().splitlines()
-    assert lines[0].startswith("label,steering,success,status,objective,final_mass [kg]")
+    assert lines[0].startswith("label,steering,success,outcome,status,objective,final_mass [kg]")
     assert "loss_total_loss [m/s]" in lines[0] and len(lines) == 4
     assert lines[3].startswith("hand-picked,gravity_turn,True,")
     assert plot.read_bytes().startswith(b"\x89PNG") and plot.stat().st_size > 50_000
@@ -259,7 +259,7 @@ def test_cli_compare_exit_codes(tmp_path, capsys):
     status = main(["compare", "ascent200", "--nodes", "20", "--max-iter", "3"])
     stdout = capsys.readouterr().out
     assert status == 1 and "free steering FAILED" in stdout
-    assert "free steering: IPOPT Maximum_Iterations_Exceeded" in stdout
+    assert "free steering: failed (IPOPT Maximum_Iterations_Exceeded)" in stdout
     status = main(["compare", "ascent200", "--pitchover", "-5", "10"])
     _, err = capsys.readouterr()
     assert status == 2 and err.startswith("ascent-opt: error: ")
