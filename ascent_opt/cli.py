@@ -20,10 +20,13 @@ time series with units and the summary and problem as ``#`` comment lines (``.cs
 see :mod:`ascent_opt.results`); ``--plot`` saves the dashboard of
 :func:`ascent_opt.plotting.dashboard` (``validate``: the model inputs).
 
-Exit status: 0 on success, 1 on a failed solve (IPOPT did not converge; for ``compare``:
-any candidate did not; the JSON is still printed with ``"success": false``, the status
-and the diagnosis, and the table marks the failed column), 2 on bad input
-(an invalid or missing problem, a file that cannot be written, or a usage error). Bad
+Exit status: 0 only on a verified result (a flight that ended as planned; a solve whose
+independent re-flight meets every path limit and target, see :mod:`ascent_opt.verify`),
+1 when it is not (a flight that hit the ground; a solve that is *inaccurate* or *failed*;
+for ``compare``: any candidate; the JSON is still printed with ``"success": false``, the
+``outcome`` and the reasons, and the table marks the column), 2 on bad input (an invalid
+or missing problem, a file that cannot be written, or a usage error), 130 when
+interrupted (Ctrl-C: the solve stops at once, one line on stderr, no result file). Bad
 input is reported as one line ``ascent-opt: error: <message>`` on stderr, never as a
 traceback.
 
@@ -34,6 +37,8 @@ block in :func:`build_parser`; loading, error reporting and JSON output are shar
 import argparse
 import json
 import math
+import os
+import signal
 import sys
 import textwrap
 from pathlib import Path
@@ -46,6 +51,10 @@ DEFAULT_PROBLEM = "two_stage"
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+#: Refuse meshes whose NLP would not fit in memory: about this many bytes per collocation
+#: node and state or control (CasADi's graph, the Hessian and IPOPT's factorization).
+BYTES_PER_NODE_VARIABLE = 40_000
 
 #: Units of the scalar entries of the ``simulate --json`` document (SI).
 SUMMARY_UNITS = {
@@ -81,6 +90,10 @@ def main(argv=None) -> int:
         return e.code if isinstance(e.code, int) else EXIT_BAD_INPUT
     try:
         return args.func(args)
+    except KeyboardInterrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C: no traceback
+        print(f"{PROG}: interrupted", file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
     except (ProblemError, _BadInput) as e:
         return _error(str(e))
     except OSError as e:  # unreadable problem, unwritable --out / --plot
@@ -124,6 +137,9 @@ def build_parser() -> argparse.ArgumentParser:
     _output_arguments(p, "the re-flown optimum over its collocation points")
     p.add_argument("--mesh-tolerance", type=float, default=None, metavar="TOL",
                    help="refine the mesh until every interval's error estimate is below TOL")
+    p.add_argument("--no-refine", action="store_true",
+                   help="solve on the given mesh only; by default the mesh is refined until "
+                   "the re-flight verifies the solution (or the refinement stalls)")
     _ipopt_arguments(p)
     p.set_defaults(func=_cmd_solve)
 
@@ -220,10 +236,31 @@ def _method(args, problem):
         raise _BadInput(f"--nodes {args.nodes}: must be a positive integer")
     kind = args.method or ("hs" if problem.model == "flat" else "lgr")
     if kind in ("hs", "hs-midpoint"):
-        return HermiteSimpson(args.nodes or 100, midpoint_controls=kind == "hs-midpoint")
-    if kind == "trapezoidal":
-        return Trapezoidal(args.nodes or 400)
-    return Radau(args.nodes or 8, 4)
+        method = HermiteSimpson(args.nodes or 100, midpoint_controls=kind == "hs-midpoint")
+    elif kind == "trapezoidal":
+        method = Trapezoidal(args.nodes or 400)
+    else:
+        method = Radau(args.nodes or 8, 4)
+    _check_memory(args, problem, method)
+    return method
+
+
+def _check_memory(args, problem, method):
+    """Refuse a mesh whose NLP would not fit in this machine's memory, with the estimate."""
+    from .simulate import model_for
+
+    model = model_for(problem)
+    phases = len(problem.vehicle.stages) * 2 + 1
+    nodes = len(method.state_tau) + len(method.control_tau)
+    need = BYTES_PER_NODE_VARIABLE * nodes * (model.nx + model.nu) * phases
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return
+    if need > 0.5 * have:
+        raise _BadInput(f"--nodes {args.nodes}: the NLP would need about {need / 2**30:.0f} GiB "
+                        f"of memory, this machine has {have / 2**30:.0f} GiB; use fewer nodes "
+                        "(the mesh is refined where needed anyway)")
 
 
 # ---------------------------------------------------------------- subcommands
@@ -233,8 +270,7 @@ def _cmd_simulate(args) -> int:
     from .simulate import simulate  # imported here so 'list' and 'validate' stay fast
 
     problem, source = _load(args.problem)
-    _check_suffix(args.out, (".json", ".csv"), "--out")
-    _check_suffix(args.plot, ".png", "--plot")
+    _check_outputs(args, source)
     traj = simulate(problem)
     doc = result_document(problem, traj, source)
     _write_out(args.out, doc, traj, problem, source)
@@ -252,26 +288,26 @@ def _cmd_simulate(args) -> int:
         for flag, path in (("results", args.out), ("plot", args.plot)):
             if path is not None:
                 print(f"{flag} written to {path}")
-    return EXIT_OK
+    return EXIT_OK if traj.success else EXIT_FAILED
 
 
 def _cmd_solve(args) -> int:
     from .optimize import solve
 
     problem, source = _load(args.problem)
-    _check_suffix(args.out, (".json", ".csv"), "--out")
-    _check_suffix(args.plot, ".png", "--plot")
+    _check_outputs(args, source)
     method = _method(args, problem)
     if args.mesh_tolerance is not None and not args.mesh_tolerance > 0:
         raise _BadInput(f"--mesh-tolerance {args.mesh_tolerance}: must be positive")
     sol = solve(problem, method, args.steering, log_file=args.log, progress=args.progress,
-                mesh_tolerance=args.mesh_tolerance, ipopt=_ipopt(args))
+                mesh_tolerance=args.mesh_tolerance, ipopt=_ipopt(args),
+                refine=not args.no_refine)
     doc = result_document(problem, sol, source)
     _write_out(args.out, doc, sol if sol.resimulation is not None else None, problem, source)
     if args.plot is not None:
         from .plotting import dashboard
 
-        state = "optimal" if sol.success else f"NOT converged: {sol.status}"
+        state = "verified" if sol.success else f"{sol.outcome.upper()}: {sol.status}"
         fig = dashboard(sol, losses=True, title=f"{problem.name} ({state})")
         _save_figure(fig, args.plot)
     if args.json:
@@ -284,16 +320,21 @@ def _cmd_solve(args) -> int:
 def format_solution(doc):
     """Readable report of a ``solve`` document."""
     lo = doc["losses"]
-    head = "converged" if doc["success"] else "FAILED"
     lines = [
-        f"{doc['problem']}: {head} ({doc['status']}, {doc['iterations']} iterations, "
-        f"{doc['solve_seconds']:.2f} s solve, {doc['build_seconds']:.2f} s build)",
+        f"{doc['problem']}: {doc['outcome'].upper()} (IPOPT {doc['status']}, "
+        f"{doc['iterations']} iterations, {doc['solve_seconds']:.2f} s solve, "
+        f"{doc['build_seconds']:.2f} s build)",
         f"  method {doc['method']}, steering {doc['steering']}",
         f"  objective ({doc['objective_name']}): {doc['objective']:.6g}",
     ]
-    if not doc["success"]:
+    if doc["refinement"]:
+        lines.append(f"  {doc['refinement']}")
+    if doc["outcome"] == "failed":
         lines += ["", "most violated constraints:"] + [f"  {d}" for d in doc["diagnosis"]]
         return "\n".join(lines)
+    if doc["outcome"] != "verified":
+        lines += ["", "the re-flight misses (not a verified answer):"]
+        lines += [f"  {c['text']}" for c in doc["checks"] if not c["ok"]]
     if doc["pitchover_speed"] is not None:
         lines.append(f"  pitch-over at {doc['pitchover_speed']:.2f} m/s"
                      + (f", kick {doc['pitchover_angle']:.3f} deg"
@@ -322,17 +363,14 @@ def _cmd_compare(args) -> int:
     from .compare import compare
 
     problem, source = _load(args.problem)
-    _check_suffix(args.out, (".json", ".csv"), "--out")
-    _check_suffix(args.plot, ".png", "--plot")
+    _check_outputs(args, source)
     method = _method(args, problem)
     result = compare(problem, tuple(args.pitchover) if args.pitchover else None, method,
                      log_file=args.log, ipopt=_ipopt(args), progress=args.progress)
     doc = comparison_document(result, source)
     if args.out is not None:
-        if args.out.suffix.lower() == ".csv":
-            args.out.write_text(comparison_csv(result))
-        else:
-            args.out.write_text(_dumps(doc) + "\n")
+        write_atomic(args.out, comparison_csv(result) if args.out.suffix.lower() == ".csv"
+                     else _dumps(doc) + "\n")
     if args.plot is not None:
         from .plotting import dashboard
 
@@ -385,14 +423,14 @@ def comparison_csv(result):
 
 
 def _cmd_validate(args) -> int:
-    _check_suffix(getattr(args, "out", None), ".json", "--out")
-    _check_suffix(getattr(args, "plot", None), ".png", "--plot")
+    _check_outputs(args, None)
     try:
         problem, source = _load(args.problem)
     except ProblemError as e:
         if args.json:
             print(_dumps({"valid": False, "problem": args.problem, "error": str(e)}))
         raise
+    _check_outputs(args, source)
     v = problem.vehicle
     doc = {
         "valid": True,
@@ -406,7 +444,7 @@ def _cmd_validate(args) -> int:
         "objective": problem.objective,
     }
     if args.out is not None:
-        args.out.write_text(_dumps(doc) + "\n")
+        write_atomic(args.out, _dumps(doc) + "\n")
     if args.plot is not None:
         from .plotting import plot_problem
 
@@ -465,11 +503,48 @@ def _write_out(path, doc, obj, problem, source):
 
         save_result(obj, path, problem=problem, source=source)
     else:
-        path.write_text(_dumps(doc) + "\n")
+        write_atomic(path, _dumps(doc) + "\n")
+
+
+def write_atomic(path, text):
+    """:func:`ascent_opt.results.write_atomic` (imported late: ``list`` stays fast)."""
+    from .results import write_atomic as write
+
+    return write(path, text)
 
 
 def _save_figure(fig, path, dpi=120):
-    fig.savefig(path, dpi=dpi)
+    """Save through a temporary file and a rename (never a half-written figure)."""
+    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
+    try:
+        fig.savefig(tmp, dpi=dpi)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _check_outputs(args, source):
+    """Check every output path before any work: suffix, an existing writable directory,
+    not a directory itself, not the problem file that was read."""
+    _check_suffix(getattr(args, "out", None), (".json", ".csv") if args.func is not _cmd_validate
+                  else ".json", "--out")
+    _check_suffix(getattr(args, "plot", None), ".png", "--plot")
+    for flag in ("out", "plot", "log"):
+        path = getattr(args, flag, None)
+        if path is None:
+            continue
+        name = f"--{flag} {str(path)!r}"
+        parent = path.parent if str(path.parent) else Path(".")
+        if not parent.is_dir():
+            raise _BadInput(f"{name}: the directory {str(parent)!r} does not exist; create it "
+                            "or write elsewhere")
+        if path.is_dir():
+            raise _BadInput(f"{name} is a directory; give a file name")
+        if not os.access(parent, os.W_OK):
+            raise _BadInput(f"{name}: the directory {str(parent)!r} is not writable")
+        if source is not None and path.exists() and path.resolve() == Path(source).resolve():
+            raise _BadInput(f"{name} is the problem file that was read; write elsewhere")
 
 
 def _error(message) -> int:

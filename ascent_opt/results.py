@@ -17,10 +17,13 @@ its unit, the events and phases, and, for provenance, the exact problem inputs
 :class:`~ascent_opt.trajectory.Trajectory` with the same series and summary.
 """
 
+import contextlib
 import copy
 import io
 import json
 import math
+import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -194,8 +197,23 @@ def save_result(obj, path, problem=None, source=None):
     if suffix not in (".json", ".csv"):
         raise ValueError(f"save_result: {str(path)!r} must end in .json or .csv")
     doc = result_document(obj, problem, source)
-    path.write_text(dumps(doc) + "\n" if suffix == ".json" else _csv_text(doc))
+    write_atomic(path, dumps(doc) + "\n" if suffix == ".json" else _csv_text(doc))
     return path
+
+
+def write_atomic(path, text):
+    """Write ``text`` to ``path`` through a temporary file in the same directory and a
+    rename, so ``path`` holds either its old content or all of the new, never a part."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
 
 
 # ---------------------------------------------------------------- loading

@@ -80,7 +80,9 @@ class Verdict:
 
 def failed(status, diagnosis=()):
     """The verdict of a solve IPOPT did not converge."""
-    return Verdict("failed", (f"IPOPT {status}",) + tuple(diagnosis))
+    found = tuple(diagnosis) or ("no constraint is violated at the last iterate: it is "
+                                 "feasible but not yet optimal",)
+    return Verdict("failed", (f"IPOPT {status}",) + found)
 
 
 def verify(solution, flight) -> Verdict:
