@@ -23,7 +23,9 @@ class Trajectory:
     and after a jump such as the pitch-over kick or a staging mass drop).
     ``series`` holds every state, control and model output by name, plus the
     cumulative loss integrals ``ideal_dv``, ``gravity_loss``, ``drag_loss`` and
-    ``steering_loss`` (m/s).
+    ``steering_loss`` (m/s). ``success`` is True only for a flight that ended as planned;
+    ``message`` says how it ended (``burn-out``, ``reached stop altitude``, or what went
+    wrong and when, also the last of ``events``). The arrays are read-only.
     """
 
     model: str
@@ -68,13 +70,14 @@ class Trajectory:
         return float(self.time[i]), float(self[name][i]), float(self["altitude"][i])
 
     def summary(self):
-        """Headline numbers as a plain dict (SI units)."""
+        """Headline numbers as a plain dict (SI units) of Python floats, strings and lists:
+        copies, never views of the trajectory's arrays."""
         t_q, q_max, h_q = self.at_max("dynamic_pressure")
         t_n, n_max, h_n = self.at_max("load_factor")
         speed = self["speed"] if "speed" in self.series else self["V"]
         return {
             "success": bool(self.success),
-            "message": self.message,
+            "message": str(self.message),
             "final_time": float(self.time[-1]),
             "final_mass": float(self["m"][-1]),
             "final_altitude": float(self["altitude"][-1]),
@@ -87,7 +90,7 @@ class Trajectory:
             "max_load_factor_time": t_n,
             "max_axial_load_factor": float(np.max(self["load_factor_axial"])),
             "losses": self.losses.as_dict(),
-            "events": [{"name": e.name, "time": e.time} for e in self.events],
+            "events": [{"name": str(e.name), "time": float(e.time)} for e in self.events],
         }
 
     def to_pandas(self):
