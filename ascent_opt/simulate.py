@@ -9,9 +9,14 @@ Illinois (safeguarded secant) iteration on the step from the last grid point.
 The lift-off singularity of gamma' = -g cos(gamma)/V is avoided by design: the
 vertical rise holds gamma at 90 deg (model parameter ``vertical = 1``) until
 the pitch-over speed, and the model's 1/V is regularized so it is finite anyway.
+
+A flight that does not end as planned (ground impact, no lift-off, stop altitude not
+reached, integrator failure, time that does not advance) is returned with
+``success = False`` and the reason in ``message``; see :func:`simulate`.
 """
 
 import math
+import re
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -185,9 +190,12 @@ def _integrators(model, kind, table=()):
         "ode": dt * res["xdot"] / s,
         "quad": dt * ca.vertcat(*[res[n] for n in dynamics.LOSS_RATES]),
     }
+    # A failing integration raises a RuntimeError naming the CVODES flag; without the last
+    # two options it first prints every CVODES warning and every Inf/NaN right-hand side
+    # (142 710 stderr lines for a vehicle with no thrust), now none.
     opts = {"abstol": TOL, "reltol": TOL, "max_num_steps": 200000,
             "linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional",
-            "quad_err_con": True}
+            "quad_err_con": True, "disable_internal_warnings": True, "show_eval_warnings": False}
     grid = ca.integrator("grid", "cvodes", dae, 0.0, np.linspace(0, 1, N_GRID), opts)
     step = ca.integrator("step", "cvodes", dae, 0.0, 1.0, opts)
     ts, xs = ca.SX.sym("t"), ca.SX.sym("x", nx)
@@ -200,6 +208,29 @@ def _integrators(model, kind, table=()):
 
 
 # ---------------------------------------------------------------- flying
+
+
+class SimulationError(RuntimeError):
+    """A flight that cannot go on; ``event`` names why (``integrator_failure``, ...).
+
+    The message is one line, e.g. ``integrator failed in phase coast at t = 412.0 s:
+    CV_TOO_MUCH_WORK``. :func:`fly_controls` raises it; :func:`simulate` never does: it
+    returns the flight so far as an unsuccessful :class:`Trajectory` with this message.
+    """
+
+    def __init__(self, message, event="integrator_failure"):
+        super().__init__(message)
+        self.event = event
+
+    @property
+    def message(self):
+        return str(self)
+
+
+def _cvodes_flag(error):
+    """The CVODES return flag (``CV_TOO_MUCH_WORK``, ...) named in a CasADi error."""
+    found = re.findall(r"\b(CV_[A-Z_]+)\b", str(error))
+    return found[-1] if found else str(error).strip().splitlines()[-1]
 
 
 @dataclass(frozen=True)
@@ -225,11 +256,14 @@ class _Flight:
     phase_names: list = field(default_factory=list)
 
     def segment(self, name, stage, kind, w, duration, vertical=False, stops=(), table=(),
-                horizon=None):
+                horizon=None, failure=None):
         """Fly one segment; return the name of the stop that ended it, or None.
 
         ``horizon`` (s) integrates in pieces of at most that length, so a stop expected
         early (the pitch-over speed) does not cost an integration over the whole burn.
+        A failing integration or a negative ``duration`` (and a given ``failure``) keeps
+        what was flown (at least the current state, as one sample), adds the failure's
+        event and raises it as a :class:`SimulationError`.
         """
         problem = self.problem
         model = model_for(problem, stage)
@@ -242,7 +276,12 @@ class _Flight:
         iout = {n: i for i, n in enumerate(integ.output_names)}
 
         def run(fn, t0, z0, dt):
-            sol = fn(x0=z0, p=np.concatenate([[t0, dt], scale, p, w]))
+            try:
+                sol = fn(x0=z0, p=np.concatenate([[t0, dt], scale, p, w]))
+            except RuntimeError as e:
+                raise SimulationError(
+                    f"integrator failed in phase {name} at t = {t0:.1f} s: {_cvodes_flag(e)}"
+                ) from None
             return np.asarray(sol["xf"]) * scale[:, None], np.asarray(sol["qf"])
 
         def evaluate(ts, xs):
@@ -254,40 +293,50 @@ class _Flight:
 
         pieces, hit, t_end = [], None, self.t + duration
         x, t, loss = self.x, self.t, np.zeros(len(LOSS_SERIES))
-        while hit is None:
-            dur = t_end - t if horizon is None else min(horizon, t_end - t)
-            xs, qs = run(integ.grid, t, x / scale, dur)
-            ts = t + np.linspace(0.0, 1.0, N_GRID) * dur
-            us, out = evaluate(ts, xs)
-            if stops and dur > 0:
-                g = stop_values(out)
-                crossed = np.argwhere((g[:-1] <= 0) & (g[1:] > 0))
-                if g[0].max() > 0 and not pieces:  # already past a stop: it happens at once
-                    hit, k = stops[int(np.argmax(g[0]))], 0
-                    ts, xs, qs, us, out = ts[:1], xs[:, :1], qs[:, :1], us[:, :1], out[:, :1]
-                elif crossed.size:
-                    k = int(crossed[:, 0].min())
-                    j = int(crossed[crossed[:, 0] == k][0, 1])
-                    hit = stops[j]
+        if failure is None and duration < 0:
+            failure = SimulationError(
+                f"time does not advance: phase {name} would last {duration:.1f} s from "
+                f"t = {t:.1f} s", "time_not_advancing")
+        try:
+            while hit is None and failure is None:
+                dur = t_end - t if horizon is None else min(horizon, t_end - t)
+                xs, qs = run(integ.grid, t, x / scale, dur)
+                ts = t + np.linspace(0.0, 1.0, N_GRID) * dur
+                us, out = evaluate(ts, xs)
+                if stops and dur > 0:
+                    g = stop_values(out)
+                    crossed = np.argwhere((g[:-1] <= 0) & (g[1:] > 0))
+                    if g[0].max() > 0 and not pieces:  # already past a stop: it happens at once
+                        hit, k = stops[int(np.argmax(g[0]))], 0
+                        ts, xs, qs, us, out = ts[:1], xs[:, :1], qs[:, :1], us[:, :1], out[:, :1]
+                    elif crossed.size:
+                        k = int(crossed[:, 0].min())
+                        j = int(crossed[crossed[:, 0] == k][0, 1])
+                        hit = stops[j]
 
-                    def g_at(dt, k=k, ts=ts, xs=xs, j=j):
-                        xe, qe = run(integ.step, ts[k], xs[:, k] / scale, dt)
-                        _, oe = evaluate([ts[k] + dt], xe)
-                        return stop_values(oe)[0, j], xe, qe
+                        def g_at(dt, k=k, ts=ts, xs=xs, j=j):
+                            xe, qe = run(integ.step, ts[k], xs[:, k] / scale, dt)
+                            _, oe = evaluate([ts[k] + dt], xe)
+                            return stop_values(oe)[0, j], xe, qe
 
-                    dt_hit, x_hit, q_hit = _locate(g_at, ts, g[:, j], k)
-                    ts = np.append(ts[: k + 1], ts[k] + dt_hit)
-                    xs = np.column_stack([xs[:, : k + 1], x_hit])
-                    qs = np.column_stack([qs[:, : k + 1], qs[:, k : k + 1] + q_hit])
-                    u_hit, out_hit = evaluate(ts[-1:], xs[:, -1:])
-                    us = np.column_stack([us[:, : k + 1], u_hit])
-                    out = np.column_stack([out[:, : k + 1], out_hit])
-            first = 1 if pieces else 0  # a piece starts where the last one ended
-            pieces.append((ts[first:], xs[:, first:], us[:, first:], out[:, first:],
-                           loss[:, None] + qs[:, first:]))
-            t, x, loss = float(ts[-1]), xs[:, -1].copy(), loss + qs[:, -1]
-            if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
-                break
+                        dt_hit, x_hit, q_hit = _locate(g_at, ts, g[:, j], k)
+                        ts = np.append(ts[: k + 1], ts[k] + dt_hit)
+                        xs = np.column_stack([xs[:, : k + 1], x_hit])
+                        qs = np.column_stack([qs[:, : k + 1], qs[:, k : k + 1] + q_hit])
+                        u_hit, out_hit = evaluate(ts[-1:], xs[:, -1:])
+                        us = np.column_stack([us[:, : k + 1], u_hit])
+                        out = np.column_stack([out[:, : k + 1], out_hit])
+                first = 1 if pieces else 0  # a piece starts where the last one ended
+                pieces.append((ts[first:], xs[:, first:], us[:, first:], out[:, first:],
+                               loss[:, None] + qs[:, first:]))
+                t, x, loss = float(ts[-1]), xs[:, -1].copy(), loss + qs[:, -1]
+                if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
+                    break
+        except SimulationError as e:
+            failure = e
+        if not pieces:  # nothing flown: the state where the flight stops, as one sample
+            us, out = evaluate([t], x[:, None])
+            pieces.append((np.array([t]), x[:, None], us, out, loss[:, None]))
         ts, xs, us, out, qs = (np.concatenate(a, axis=-1) for a in zip(*pieces, strict=True))
         series = {n: out[i] for i, n in enumerate(integ.output_names)}
         series.update({n: xs[i] for i, n in enumerate(names(model.states))})
@@ -296,6 +345,9 @@ class _Flight:
         self.phase_names.append(name)
         self.chunks.append((ts, series))
         self.t, self.x, self.loss = t, x, self.loss + loss
+        if failure is not None:
+            self.events.append(Event(failure.event, self.t))
+            raise failure
         if hit is not None:
             self.events.append(Event(hit.name, self.t))
         return hit.name if hit is not None else None
@@ -350,6 +402,29 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
     Each stage burns at the guidance throttle to depletion, drops its dry mass and
     coasts for ``coast_after``; stage 1 starts with the vertical rise and pitch
     program. The flight stops early at ``problem.stop_altitude`` or ground impact.
+
+    Returns
+    -------
+    Trajectory
+        Always a trajectory, never an exception for a flight that goes wrong: ``success``
+        is True only for a flight that ends as planned, at burn-out of the last stage
+        (message ``burn-out``) or, when ``problem.stop_altitude`` is set, on reaching it
+        (``reached stop altitude``). Otherwise ``success`` is False, the trajectory holds
+        what was flown (at least the initial state) and the last of ``events`` names
+        what happened, as does ``message``:
+
+        - ``ground_impact``: "ground impact at t = 146.2 s";
+        - ``no_liftoff``, detected at t = 0 before integrating, for a vehicle at rest on
+          the ground whose thrust at the guidance throttle is below its weight:
+          "cannot leave the pad: thrust-to-weight 0.95 < 1 at guidance throttle 0.8";
+        - ``burnout`` with ``stop_altitude`` set and not reached: "burn-out at
+          t = 168.8 s at h = 189.1 km, below stop_altitude = 250.0 km";
+        - ``integrator_failure``: "integrator failed in phase vertical_rise at
+          t = 12.0 s: CV_TOO_MUCH_WORK", t being where the failing integration started
+          (the end of what was flown); CVODES's own warnings are silenced;
+        - ``time_not_advancing``: no phase has a positive duration, or one would be
+          negative (the flight stops before it rather than run time backwards);
+        - ``time_reversal``, ``mass_rise``: the flight is impossible (a guard).
     """
     g = guidance or problem.guidance
     fl = _Flight(problem, 0.0, initial_state(problem))
@@ -357,6 +432,28 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
     if problem.stop_altitude is not None:
         stops.insert(0, _Stop("stop_altitude", "altitude", problem.stop_altitude, 1))
     stops = tuple(stops)
+    pad = ("vertical" if problem.model == "round" or g.program == "vertical" else "along",
+           g.throttle)
+    try:
+        tw = liftoff_thrust_to_weight(problem, g.throttle)
+        if tw is not None and not tw >= 1.0:
+            fl.segment("pad", 0, *pad, 0.0, True, failure=SimulationError(
+                f"cannot leave the pad: thrust-to-weight {tw:.3g} < 1 at guidance throttle "
+                f"{g.throttle:g}", "no_liftoff"))
+        ended = _fly_stages(fl, g, stops)
+        if not fl.chunks:
+            fl.segment("pad", 0, *pad, 0.0, True, failure=SimulationError(
+                "time does not advance: no phase has a positive duration",
+                "time_not_advancing"))
+    except SimulationError as failure:
+        return _trajectory(fl, False, failure.message, check=False)
+    return _trajectory(fl, *_outcome(fl, ended))
+
+
+def _fly_stages(fl, g, stops):
+    """Every stage's burn (and coast after it); returns the stop that ended the flight,
+    or None at burn-out of the last stage."""
+    problem = fl.problem
     nstage = len(problem.vehicle.stages)
     ended = None
     for k, stage in enumerate(problem.vehicle.stages):
@@ -379,7 +476,50 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
                                    vertical=g.program == "vertical", stops=stops)
                 if ended is not None:
                     break
-    return _trajectory(fl, ended)
+    return ended
+
+
+def _outcome(fl, ended):
+    """``(success, message)`` of a simulated flight ended by stop ``ended`` (None: burn-out)."""
+    stop = fl.problem.stop_altitude
+    if ended == "ground_impact":
+        return False, f"ground impact at t = {fl.t:.1f} s"
+    if ended == "stop_altitude":
+        return True, "reached stop altitude"
+    if stop is not None:
+        h = float(fl.chunks[-1][1]["altitude"][-1])
+        return False, (f"burn-out at t = {fl.t:.1f} s at h = {h / 1e3:.1f} km, below "
+                       f"stop_altitude = {stop / 1e3:.1f} km")
+    return True, "burn-out"
+
+
+def liftoff_thrust_to_weight(problem: Problem, throttle: float) -> float | None:
+    """Thrust-to-weight ratio T / (m0 g) at t = 0 at ``throttle``, or None when the flight
+    does not start at rest on the ground (flat model: ``initial`` speed or altitude > 0).
+
+    T is the model's thrust at the initial altitude (back-pressure included) and g the
+    model's gravity there (flat: g0 or mu / (R + h)^2; round: the radial component of the
+    inverse-square (+ J2) gravity). Below 1 the vehicle cannot leave the pad.
+    """
+    if problem.model == "flat" and (problem.initial.speed > 0 or problem.initial.altitude > 0):
+        return None
+    model = model_for(problem)
+    x = initial_state(problem)
+    p = stage_parameters(problem, 0, vertical=True)
+    u = np.zeros(model.nu)
+    if problem.model == "flat":
+        x[1] = math.pi / 2
+        up = None
+    else:
+        up = x[:3] / np.linalg.norm(x[:3])
+        u[1:4] = up
+    no_aero = p.copy()
+    no_aero[names(model.parameters).index("reference_area")] = 0.0
+    xdot = np.asarray(model.f(t=0.0, x=x, u=u, p=no_aero)["xdot"]).ravel()  # gravity alone
+    g = -xdot[0] if up is None else -float(np.dot(xdot[3:6], up))
+    u[0] = throttle
+    thrust = float(model.f(t=0.0, x=x, u=u, p=p)["thrust"])
+    return float(thrust / (x[-1] * g))
 
 
 def _first_stage_turn(fl, g, stops, t_out):
@@ -417,6 +557,11 @@ def fly_controls(solution) -> Trajectory:
     Free steering is flown as the pitch attitude theta = gamma + alpha of the nodes
     (as a vehicle flies a pitch program): holding alpha instead would make the
     re-flight diverge from gamma's unstable near-vertical dynamics.
+
+    A re-flight has no stop events: it flies every phase to its end, through the ground
+    if it gets there, and is then unsuccessful with message ``ground impact at t = ... s
+    (re-flown through the ground)`` (otherwise ``burn-out``). An integration that fails
+    raises :class:`SimulationError` (a RuntimeError) with a one-line message.
     """
     problem = solution.problem
     fl = _Flight(problem, 0.0, initial_state(problem))
@@ -433,7 +578,21 @@ def fly_controls(solution) -> Trajectory:
         if ph.drop_after:
             fl.x[-1] -= ph.drop_after
             fl.events.append(Event("staging", fl.t))
-    return _trajectory(fl, None)
+    return _trajectory(fl, *_reflight_outcome(fl))
+
+
+def _reflight_outcome(fl):
+    """``(success, message)`` of a re-flight: it has no stop events and flies on through
+    the ground, so the first time the altitude is below 0 (by 1e-9 R, linear between
+    samples) is reported as a ground impact; otherwise ``burn-out``."""
+    ts = np.concatenate([c[0] for c in fl.chunks])
+    h = np.concatenate([c[1]["altitude"] for c in fl.chunks])
+    below = np.flatnonzero(h < -1e-9 * fl.problem.earth.radius)
+    if not below.size:
+        return True, "burn-out"
+    i = int(below[0])
+    t = ts[i] if i == 0 else np.interp(0.0, [h[i], h[i - 1]], [ts[i], ts[i - 1]])
+    return False, f"ground impact at t = {t:.1f} s (re-flown through the ground)"
 
 
 def _control_law(problem, ph, res, method, t0):
@@ -500,7 +659,11 @@ def _flight_path_angle(problem, x):
     return 90.0 if speed < 1e-2 else math.degrees(float(out["flight_path_angle"]))
 
 
-def _trajectory(fl, ended):
+def _trajectory(fl, success, message, check=True):
+    """The Trajectory of what ``fl`` has flown, ``success`` and ``message`` as given unless
+    ``check`` finds the flight impossible: time that runs backwards or does not advance,
+    or a mass that rises (by more than 1e-6 of the lift-off mass); that is then the
+    message, an event, and not a success."""
     ts = np.concatenate([c[0] for c in fl.chunks])
     keys = fl.chunks[0][1].keys()
     series = {k: np.concatenate([c[1][k] for c in fl.chunks]) for k in keys}
@@ -517,10 +680,35 @@ def _trajectory(fl, ended):
         rotation=rotation,
         achieved=float(speed[-1] - v0_rel),
     )
-    message = {None: "burn-out", "stop_altitude": "reached stop altitude",
-               "ground_impact": "ground impact"}[ended]
+    if check:
+        found = _impossible(ts, series["m"])
+        if found is not None:
+            event, t, message = found
+            success = False
+            fl.events.append(Event(event, t))
     return Trajectory(problem.model, ts, series, phase, tuple(fl.phase_names), tuple(fl.events),
-                      budget, True, message)
+                      budget, success, message)
+
+
+def _impossible(ts, m):
+    """``(event, time, message)`` of what makes a flight impossible, or None."""
+    back = np.flatnonzero(np.diff(ts) < 0)
+    if back.size or ts[-1] < 0:
+        k = int(back[0]) if back.size else len(ts) - 1
+        return ("time_reversal", float(ts[k]),
+                f"impossible flight: time runs backwards at t = {ts[k]:.1f} s "
+                f"(final time {ts[-1]:.1f} s)")
+    if not ts[-1] > ts[0]:
+        return ("time_not_advancing", float(ts[-1]),
+                f"time does not advance: no phase has a positive duration (the flight ends at "
+                f"t = {ts[-1]:.1f} s)")
+    rise = np.flatnonzero(np.diff(m) > 1e-6 * m[0])
+    if rise.size:
+        k = int(rise[0])
+        return ("mass_rise", float(ts[k]),
+                f"impossible flight: the mass rises at t = {ts[k]:.1f} s "
+                f"(by {m[k + 1] - m[k]:.3g} kg)")
+    return None
 
 
 def _kick_speed_change(fl, speed):

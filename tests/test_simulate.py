@@ -67,7 +67,10 @@ def test_loss_budget_closes(model, two, table, bp, program):
     delta-V as specified, and in fact within 1e-6 relative (observed 1e-12 .. 2e-8: the
     budget is exact for the model, only integration error remains)."""
     tr = simulate(problem(model, two, table, bp, program))
-    assert tr.message == "burn-out"
+    assert tr.success is True and tr.message == "burn-out"
+    # a possible flight: time runs forward from 0, the mass never rises
+    assert tr.time[0] == 0.0 and np.all(np.diff(tr.time) >= 0)
+    assert np.all(np.diff(tr["m"]) <= 0)
     b = tr.losses
     assert abs(b.closure_error) < 1e-3 * b.ideal
     assert abs(b.closure_error) < 1e-6 * b.ideal
@@ -104,8 +107,12 @@ def test_ideal_delta_v_is_rocket_equation_per_stage():
 
 
 def test_round_pitch_programs_need_the_flat_model():
+    """The simulator refuses a pitch-rate program on the round model even when the problem
+    was built without validation (which may refuse it at load time)."""
+    p = problem("round")
+    object.__setattr__(p.guidance, "program", "pitch_rate")
     with pytest.raises(NotImplementedError, match="needs the flat model"):
-        simulate(problem("round", program="pitch_rate"))
+        simulate(p)
 
 
 # ---------------------------------------------------------------- events
@@ -198,7 +205,7 @@ def test_stop_altitude_event(case):
     The 1e-3 m location is asserted by ``test_events_located_to_spec``."""
     tr = simulate(_stop_problem(*case))
     stop = case[2]
-    assert tr.message == "reached stop altitude"
+    assert tr.success is True and tr.message == "reached stop altitude"
     assert tr.event_time("stop_altitude") == tr.time[-1]
     h = tr["altitude"]
     assert np.all(h[:-1] < stop) and h[-1] >= stop
@@ -275,12 +282,13 @@ def _falling(model, kick):
 @pytest.mark.parametrize("model", ["flat", "round"])
 def test_ground_impact(model, kick):
     """A vehicle that falls back (T/W 1.2, 30 or 60 deg kick at 20 m/s) ends at h = 0 before
-    burn-out, descending steeply, with a ``ground_impact`` event and message; the last sample
-    is at or just below the ground, within one output step (1e-3 m: see
+    burn-out, descending steeply, with a ``ground_impact`` event and message, unsuccessful;
+    the last sample is at or just below the ground, within one output step (1e-3 m: see
     ``test_events_located_to_spec``)."""
     p = _falling(model, kick)
     tr = simulate(p)
-    assert tr.message == "ground impact"
+    assert tr.success is False
+    assert tr.message == f"ground impact at t = {tr.time[-1]:.1f} s"
     assert tr.event_time("ground_impact") == tr.time[-1]
     assert tr.event_time("burnout") is None
     h = tr["altitude"]
