@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 from .smooth import rounded_table, smooth_max
-from .validation import ProblemError, finite, positive
+from .validation import ProblemError, plain_numbers, positive, show, table_rows
 
 __all__ = [
     "Atmosphere",
@@ -256,12 +256,6 @@ def us76_speed_of_sound(h):
 _MODELS = ("exponential", "us76")
 
 
-def _row(r):
-    if not isinstance(r, (list, tuple)):
-        raise ProblemError(f"atmosphere.wind row {r!r}: must be [altitude m, east m/s, north m/s]")
-    return r
-
-
 @dataclass(frozen=True)
 class Atmosphere:
     """Atmosphere model selected by name, with methods of geometric altitude h [m].
@@ -288,16 +282,13 @@ class Atmosphere:
     wind: tuple = ()
 
     def __post_init__(self):
-        if self.model not in _MODELS:
+        if not isinstance(self.model, str) or self.model not in _MODELS:
             allowed = ", ".join(repr(name) for name in _MODELS)
-            raise ProblemError(f"atmosphere.model = {self.model!r}: must be one of {allowed}")
+            raise ProblemError(f"atmosphere.model = {show(self.model)}: must be one of {allowed}")
         positive("atmosphere.scale_height", self.scale_height, "m")
         positive("atmosphere.sea_level_density", self.sea_level_density, "kg/m^3")
-        rows = tuple(tuple(float(finite("atmosphere.wind", v)) for v in _row(r))
-                     for r in self.wind)
-        if any(len(r) != 3 for r in rows):
-            raise ProblemError(f"atmosphere.wind = {self.wind!r}: rows must be "
-                               "[altitude m, east m/s, north m/s]")
+        plain_numbers(self, ("scale_height", "sea_level_density"))
+        rows = table_rows("atmosphere.wind", self.wind, 3, "[altitude m, east m/s, north m/s]")
         heights = [r[0] for r in rows]
         if any(b <= a for a, b in zip(heights, heights[1:], strict=False)):
             raise ProblemError(f"atmosphere.wind altitudes {heights} must increase strictly")

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import gravity
-from .validation import finite, in_range, non_negative, positive
+from .validation import finite, in_range, non_negative, plain_numbers, positive
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,7 @@ class Earth:
         finite("earth.rotation_rate", self.rotation_rate, "rad/s")
         positive("earth.g0", self.g0, "m/s^2")
         non_negative("earth.j2", self.j2)
+        plain_numbers(self, ("radius", "mu", "rotation_rate", "g0", "j2"))
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,7 @@ class LaunchSite:
         in_range("site.longitude", self.longitude, -360.0, 360.0, "deg")
         non_negative("site.altitude", self.altitude, "m")
         in_range("site.azimuth", self.azimuth, -360.0, 360.0, "deg")
+        plain_numbers(self, ("latitude", "longitude", "altitude", "azimuth"))
 
 
 def launch_site_velocity(latitude, azimuth, earth=Earth()):

@@ -1,10 +1,18 @@
 """Launch vehicles: stages (masses, engines, aerodynamics) and payload. SI units."""
 
+import numbers
 from dataclasses import dataclass
 
-import numpy as np
-
-from .validation import ProblemError, in_range, non_negative, positive
+from .validation import (
+    ProblemError,
+    finite,
+    in_range,
+    non_negative,
+    plain_numbers,
+    positive,
+    show,
+    text,
+)
 
 SEA_LEVEL_PRESSURE = 101325.0  # Pa, US76
 
@@ -50,36 +58,38 @@ class Stage:
     name: str = "stage"
 
     def __post_init__(self):
-        p = f"stage '{self.name}'"
+        text("stage.name", self.name)
+        p = f"stage {show(self.name)}"
         non_negative(f"{p}.dry_mass", self.dry_mass, "kg")
         positive(f"{p}.propellant_mass", self.propellant_mass, "kg")
-        positive(f"{p}.thrust_vac", self.thrust_vac, "N")
+        t_vac = positive(f"{p}.thrust_vac", self.thrust_vac, "N")
         positive(f"{p}.isp_vac", self.isp_vac, "s")
         if self.thrust_sl is not None:
             t_sl = positive(f"{p}.thrust_sl", self.thrust_sl, "N")
-            if t_sl > self.thrust_vac:
+            if t_sl > t_vac:
                 raise ProblemError(
-                    f"{p}.thrust_sl = {t_sl:g} N exceeds thrust_vac = {self.thrust_vac:g} N: "
+                    f"{p}.thrust_sl = {t_sl:g} N exceeds thrust_vac = {t_vac:g} N: "
                     "sea-level thrust cannot exceed vacuum thrust"
                 )
         non_negative(f"{p}.reference_area", self.reference_area, "m^2")
-        _check_drag_coefficient(f"{p}.drag_coefficient", self.drag_coefficient)
-        if not np.isscalar(self.drag_coefficient):  # hashable, so models can be cached
-            rows = tuple(tuple(float(v) for v in row) for row in self.drag_coefficient)
-            object.__setattr__(self, "drag_coefficient", rows)
+        # a float or a tuple of float rows: hashable, so models can be cached
+        object.__setattr__(self, "drag_coefficient",
+                           _check_drag_coefficient(f"{p}.drag_coefficient", self.drag_coefficient))
         non_negative(f"{p}.lift_curve_slope", self.lift_curve_slope, "1/rad")
         in_range(f"{p}.min_throttle", self.min_throttle, 0.0, 1.0)
         non_negative(f"{p}.coast_after", self.coast_after, "s")
+        plain_numbers(self, ("dry_mass", "propellant_mass", "thrust_vac", "isp_vac", "thrust_sl",
+                             "reference_area", "lift_curve_slope", "min_throttle", "coast_after"))
 
     @classmethod
     def from_wet_mass(cls, wet_mass, dry_mass, **kwargs):
         """Build a stage from its loaded (wet) and empty (dry) masses (kg)."""
-        name = kwargs.get("name", "stage")
-        wet = positive(f"stage '{name}'.wet_mass", wet_mass, "kg")
-        dry = non_negative(f"stage '{name}'.dry_mass", dry_mass, "kg")
+        name = show(kwargs.get("name", "stage"))
+        wet = positive(f"stage {name}.wet_mass", wet_mass, "kg")
+        dry = non_negative(f"stage {name}.dry_mass", dry_mass, "kg")
         if dry >= wet:
             raise ProblemError(
-                f"stage '{name}'.dry_mass = {dry:g} kg >= wet_mass = {wet:g} kg: "
+                f"stage {name}.dry_mass = {dry:g} kg >= wet_mass = {wet:g} kg: "
                 "the dry mass must be smaller than the loaded mass"
             )
         return cls(dry_mass=dry, propellant_mass=wet - dry, **kwargs)
@@ -105,26 +115,21 @@ class Stage:
 
 
 def _check_drag_coefficient(name, cd):
-    if np.isscalar(cd):
-        non_negative(name, cd)
-        return
-    table = np.asarray(cd, dtype=float) if _is_table(cd) else None
-    if table is None or table.ndim != 2 or table.shape[1] != 2 or table.shape[0] < 2:
+    """The drag coefficient as a float, or as a tuple of (mach, C_D) float rows."""
+    if not isinstance(cd, (list, tuple)) and getattr(cd, "ndim", 0) == 0:
+        return float(non_negative(name, cd))  # a number (np.isscalar holds for the models)
+    rows = tuple(cd.tolist() if hasattr(cd, "tolist") else cd)
+    if len(rows) < 2 or any(not isinstance(r, (list, tuple)) or len(r) != 2 for r in rows):
         raise ProblemError(
-            f"{name} = {cd!r}: must be a number or a table of at least 2 [mach, C_D] rows"
+            f"{name} = {show(cd)}: must be a number or a table of at least 2 [mach, C_D] rows"
         )
-    if not np.all(np.isfinite(table)) or np.any(table < 0):
-        raise ProblemError(f"{name}: table entries must be finite and non-negative")
-    if np.any(np.diff(table[:, 0]) <= 0):
-        raise ProblemError(f"{name}: Mach numbers {table[:, 0].tolist()} must increase strictly")
-
-
-def _is_table(cd):
-    try:
-        np.asarray(cd, dtype=float)
-        return True
-    except (TypeError, ValueError):
-        return False
+    table = tuple(tuple(finite(name, v) for v in r) for r in rows)
+    if any(v < 0 for r in table for v in r):
+        raise ProblemError(f"{name} = {show(cd)}: table entries must be finite and non-negative")
+    machs = [r[0] for r in table]
+    if any(b <= a for a, b in zip(machs, machs[1:], strict=False)):
+        raise ProblemError(f"{name}: Mach numbers {machs} must increase strictly")
+    return table
 
 
 @dataclass(frozen=True)
@@ -143,19 +148,28 @@ class Vehicle:
     fairing_stage: int = 0
 
     def __post_init__(self):
+        text("vehicle.name", self.name)
+        if not isinstance(self.stages, (list, tuple)):
+            raise ProblemError(f"vehicle.stages = {show(self.stages)}: must be a list or tuple "
+                               "of Stage")
         if not self.stages:
             raise ProblemError("vehicle.stages is empty: give at least one stage")
         object.__setattr__(self, "stages", tuple(self.stages))
         for s in self.stages:
             if not isinstance(s, Stage):
-                raise ProblemError(f"vehicle.stages holds {s!r}: each entry must be a Stage")
+                raise ProblemError(f"vehicle.stages holds {show(s)}: each entry must be a Stage")
         non_negative("vehicle.payload_mass", self.payload_mass, "kg")
         non_negative("vehicle.fairing_mass", self.fairing_mass, "kg")
+        plain_numbers(self, ("payload_mass", "fairing_mass"))
         k = self.fairing_stage
-        if self.fairing_mass > 0 and (not isinstance(k, int) or not 0 <= k < len(self.stages) - 1):
+        if isinstance(k, bool) or not isinstance(k, numbers.Integral):
+            raise ProblemError(f"vehicle.fairing_stage = {show(k)}: must be a whole number, the "
+                               "0-based index of the stage whose burn-out drops the fairing")
+        if self.fairing_mass > 0 and not 0 <= k < len(self.stages) - 1:
             raise ProblemError(
-                f"vehicle.fairing_stage = {k!r}: the fairing is dropped at the burn-out of a "
+                f"vehicle.fairing_stage = {k}: the fairing is dropped at the burn-out of a "
                 f"stage 0..{len(self.stages) - 2} (not the last stage)")
+        object.__setattr__(self, "fairing_stage", int(k))
 
     @property
     def liftoff_mass(self):
