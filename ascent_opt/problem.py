@@ -5,6 +5,8 @@ problem can be written in Python or as a TOML file (:func:`load_problem`).
 """
 
 import math
+import os
+import stat
 import tomllib
 from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
@@ -17,8 +19,12 @@ from .validation import (
     in_range,
     non_negative,
     one_of,
+    plain_numbers,
     positive,
     positive_or_inf,
+    show,
+    table_rows,
+    text,
 )
 from .vehicle import Stage, Vehicle
 
@@ -65,20 +71,26 @@ class Guidance:
         finite("guidance.pitch_rate", self.pitch_rate, "deg/s")
         non_negative("guidance.pitch_duration", self.pitch_duration, "s")
         in_range("guidance.throttle", self.throttle, 0.0, 1.0)
-        if any(not isinstance(r, (list, tuple)) for r in self.pitch_table):
+        plain_numbers(self, ("pitchover_speed", "pitchover_angle", "pitch_rate",
+                             "pitch_duration", "throttle"))
+        rows = table_rows("guidance.pitch_table", self.pitch_table, 2, "[time s, pitch deg]")
+        if self.program == "pitch_table" and len(rows) < 2:
             raise ProblemError(
-                f"guidance.pitch_table = {self.pitch_table!r}: rows must be [time s, pitch deg]"
+                f"guidance.pitch_table = {show(self.pitch_table)}: give at least 2 "
+                "[time s, pitch deg] rows"
             )
-        rows = tuple(tuple(finite("guidance.pitch_table", v) for v in r) for r in self.pitch_table)
-        if self.program == "pitch_table":
-            if len(rows) < 2 or any(len(r) != 2 for r in rows):
+        for t, pitch in rows:
+            if t < 0:
                 raise ProblemError(
-                    f"guidance.pitch_table = {self.pitch_table!r}: give at least 2 "
-                    "[time s, pitch deg] rows"
-                )
-            times = [r[0] for r in rows]
-            if any(b <= a for a, b in zip(times, times[1:], strict=False)):
-                raise ProblemError(f"guidance.pitch_table times {times} must increase strictly")
+                    f"guidance.pitch_table time = {t:g} s: must be zero or positive (seconds "
+                    "after lift-off)")
+            if not -90.0 <= pitch <= 90.0:
+                raise ProblemError(
+                    f"guidance.pitch_table pitch = {pitch:g} deg at {t:g} s: must lie in "
+                    "[-90, 90] deg (90 = vertical, 0 = horizontal)")
+        times = [r[0] for r in rows]
+        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
+            raise ProblemError(f"guidance.pitch_table times {times} must increase strictly")
         object.__setattr__(self, "pitch_table", rows)
 
 
@@ -98,6 +110,7 @@ class Limits:
             value = positive_or_inf(f"limits.{name}", getattr(self, name), unit)
             object.__setattr__(self, name, float(value))
         in_range("limits.max_angle_of_attack", self.max_angle_of_attack, 0.0, 180.0, "deg")
+        plain_numbers(self, ("max_angle_of_attack",))
 
 
 @dataclass(frozen=True)
@@ -145,8 +158,9 @@ class InitialState:
     def __post_init__(self):
         non_negative("initial.speed", self.speed, "m/s")
         in_range("initial.flight_path_angle", self.flight_path_angle, -90.0, 90.0, "deg")
-        finite("initial.altitude", self.altitude, "m")
+        non_negative("initial.altitude", self.altitude, "m")
         finite("initial.range", self.range, "m")
+        plain_numbers(self, ("speed", "flight_path_angle", "altitude", "range"))
 
 
 @dataclass(frozen=True)
@@ -185,16 +199,16 @@ class Target:
                 continue
             if isinstance(value, (list, tuple)):
                 if len(value) != 2:
-                    raise ProblemError(f"target.{name} = {value!r}: give a number or "
+                    raise ProblemError(f"target.{name} = {show(value)}: give a number or "
                                        f"[lower, upper] in {unit}")
                 lo, hi = (check(f"target.{name}", v, unit) for v in value)
                 if lo > hi:
-                    raise ProblemError(f"target.{name} = {list(value)!r}: lower bound exceeds "
+                    raise ProblemError(f"target.{name} = {[lo, hi]!r}: lower bound exceeds "
                                        "upper bound")
                 object.__setattr__(self, name, (lo, hi))
             else:
                 check(f"target.{name}", value, unit)
-
+        plain_numbers(self, ("altitude", "speed", "flight_path_angle", *ORBIT_FIELDS))
 
     def _check_orbit(self):
         if self.inclination is not None:
@@ -281,17 +295,25 @@ class Problem:
     pitchover_angle_bounds: tuple = (0.0, 45.0)
 
     def __post_init__(self):
+        for name, cls in {"vehicle": Vehicle, **_SECTIONS}.items():
+            value = getattr(self, name)
+            if not isinstance(value, cls):
+                raise ProblemError(
+                    f"{name} = {show(value)}: must be an instance of {cls.__name__}; build it with "
+                    f"{cls.__name__}(...) (a [{name}] table in a problem file)")
+        for name in ("name", "description", "model", "flat_gravity", "steering", "objective"):
+            text(name, getattr(self, name))
         one_of("model", self.model, ("flat", "round"))
         one_of("flat_gravity", self.flat_gravity, ("constant", "inverse_square"))
         one_of("steering", self.steering, STEERING)
         parse_objective(self.objective)
-        if self.stop_altitude is not None:
-            finite("stop_altitude", self.stop_altitude, "m")
         positive("max_time", self.max_time, "s")
-        _bounds("pitchover_speed_bounds", self.pitchover_speed_bounds, 0.0, math.inf, "m/s")
-        _bounds("pitchover_angle_bounds", self.pitchover_angle_bounds, 0.0, 90.0, "deg")
-        object.__setattr__(self, "pitchover_speed_bounds", tuple(self.pitchover_speed_bounds))
-        object.__setattr__(self, "pitchover_angle_bounds", tuple(self.pitchover_angle_bounds))
+        object.__setattr__(self, "pitchover_speed_bounds", _bounds(
+            "pitchover_speed_bounds", self.pitchover_speed_bounds, 0.0, math.inf, "m/s"))
+        object.__setattr__(self, "pitchover_angle_bounds", _bounds(
+            "pitchover_angle_bounds", self.pitchover_angle_bounds, 0.0, 90.0, "deg"))
+        self._check_start()
+        plain_numbers(self, ("stop_altitude", "max_time"))
         self._check_target()
         tw = self.vehicle.thrust_to_weight(self.earth.g0)
         if tw <= 1.0:
@@ -300,6 +322,40 @@ class Problem:
                 f"'{self.vehicle.stages[0].name}' sea-level thrust over lift-off weight): must "
                 "exceed 1 to leave the pad; raise the thrust or lower the masses"
             )
+        self._check_throttle(tw)
+
+    def _check_start(self):
+        """The stop altitude lies above the start (the flat model's initial altitude, the pad)."""
+        start, where = ((self.initial.altitude, "initial.altitude") if self.model == "flat"
+                        else (self.site.altitude, "site.altitude"))
+        if self.stop_altitude is not None:
+            stop = finite("stop_altitude", self.stop_altitude, "m")
+            if stop <= start:
+                raise ProblemError(
+                    f"stop_altitude = {stop:g} m is not above the start altitude {start:g} m "
+                    f"({where}): the flight would end at once; raise stop_altitude above "
+                    f"{start:g} m or leave it out")
+
+    def _check_throttle(self, tw):
+        """The guidance throttle lifts the vehicle off and no stage is throttled below its floor.
+
+        ``tw`` is the full-throttle lift-off thrust-to-weight (> 1). A stage's floor counts when
+        it is below 1 (``min_throttle = 1``, the default, means not throttleable by the
+        optimizer; the simulator then still scales its thrust by the guidance throttle)."""
+        throttle = self.guidance.throttle
+        if throttle * tw <= 1.0:
+            need = (math.floor(1000.0 / tw) + 1) / 1000.0  # smallest 3-decimal setting that lifts
+            raise ProblemError(
+                f"guidance.throttle = {throttle:g}: lift-off thrust-to-weight at this throttle is "
+                f"{throttle * tw:.3f}, the vehicle cannot leave the pad; raise guidance.throttle "
+                f"to {need:g} or more (above 1 / {tw:.4g})")
+        for stage in self.vehicle.stages:
+            if stage.min_throttle < 1.0 and throttle < stage.min_throttle:
+                raise ProblemError(
+                    f"guidance.throttle = {throttle:g} is below stage {show(stage.name)}"
+                    f".min_throttle = {stage.min_throttle:g}: the engine cannot throttle that "
+                    f"deep; raise guidance.throttle to {stage.min_throttle:g} or more, or lower "
+                    "min_throttle")
 
     def _check_target(self):
         tg = self.target
@@ -326,11 +382,15 @@ class Problem:
 
 
 def _bounds(name, pair, lo, hi, unit):
-    if len(tuple(pair)) != 2:
-        raise ProblemError(f"{name} = {pair!r}: give [lower, upper] in {unit}")
-    a, b = (in_range(name, v, lo, hi, unit) for v in pair)
+    """``(lower, upper)`` as floats from a list or tuple of 2 numbers in [lo, hi]."""
+    values = (tuple(pair) if isinstance(pair, (list, tuple))
+              else tuple(pair.tolist()) if getattr(pair, "ndim", None) == 1 else None)
+    if values is None or len(values) != 2:
+        raise ProblemError(f"{name} = {show(pair)}: give [lower, upper] in {unit}")
+    a, b = (in_range(name, v, lo, hi, unit) for v in values)
     if a > b:
-        raise ProblemError(f"{name} = {list(pair)!r}: lower bound exceeds upper bound")
+        raise ProblemError(f"{name} = {[a, b]!r}: lower bound exceeds upper bound; swap them")
+    return a, b
 
 
 def parse_objective(text):
@@ -379,19 +439,78 @@ def resolve_problem_path(name_or_path):
     )
 
 
+#: Largest problem file read (bytes): real ones are a few kB; this bounds memory and time.
+MAX_FILE_SIZE = 1 << 20
+
+
 def load_problem(name_or_path):
-    """Load and validate a problem from a TOML file or a bundled problem name."""
-    path = resolve_problem_path(name_or_path)
+    """Load and validate a problem from a TOML file or a bundled problem name.
+
+    Files larger than ``MAX_FILE_SIZE`` (1 MiB) and anything but a regular file (directories,
+    devices, FIFOs) are refused with a ProblemError, as are malformed or too deeply nested TOML.
+    """
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise ProblemError(f"problem = {show(name_or_path)}: give the path of a .toml file or "
+                           "the name of a bundled problem")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        path = resolve_problem_path(name_or_path)
+    except ProblemError:
+        raise
+    except (OSError, TypeError, ValueError) as e:  # e.g. a name too long, a NUL byte
+        reason = getattr(e, "strerror", None) or str(e)
+        raise ProblemError(f"problem {show(str(name_or_path))}: cannot be opened ({reason}); "
+                           "give the path of a .toml file or a bundled problem name") from None
+    source = _read_problem_file(path)
+    try:
+        data = tomllib.loads(source)
+    except tomllib.TOMLDecodeError as e:
         raise ProblemError(f"{path}: not valid TOML: {e}") from None
+    except ValueError:  # int() refuses integers beyond 4300 digits
+        raise ProblemError(f"{path}: not valid TOML: an integer of more digits than Python reads "
+                           "(4300); no problem needs one, check the numbers") from None
+    except (RecursionError, MemoryError):
+        raise ProblemError(f"{path}: not valid TOML: nested too deeply to parse; a problem "
+                           "file needs only a few levels of tables and arrays") from None
     data.setdefault("name", path.stem)
     return problem_from_dict(data)
 
 
+def _read_problem_file(path):
+    """The text of a regular file of at most MAX_FILE_SIZE bytes, decoded as UTF-8."""
+    limit = f"{MAX_FILE_SIZE / 2**20:g} MiB"
+    try:  # O_NONBLOCK: opening a FIFO must not wait for a writer
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
+    except OSError as e:
+        raise ProblemError(f"problem file '{path}' cannot be read ({e.strerror}); check that it "
+                           "exists and is readable") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                    else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+                    else "not a regular file")
+            raise ProblemError(f"problem file '{path}' is {kind}: give the path of a regular "
+                               ".toml file")
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            raw = f.read(MAX_FILE_SIZE + 1)
+    except OSError as e:
+        raise ProblemError(f"problem file '{path}' cannot be read ({e.strerror})") from None
+    finally:
+        os.close(fd)
+    if len(raw) > MAX_FILE_SIZE:
+        raise ProblemError(f"problem file '{path}' is larger than the {limit} limit: a problem "
+                           "file is a few kB of TOML; check that this is the right file")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ProblemError(f"{path}: not valid TOML: {e}") from None
+
+
 def problem_from_dict(data):
     """Build a validated Problem from nested dicts (as read from TOML or JSON)."""
+    if not isinstance(data, dict):
+        raise ProblemError(f"problem = {show(data)}: must be a table (dict) of sections and "
+                           "keys, as read from TOML or JSON")
     data = dict(data)
     if "vehicle" not in data:
         raise ProblemError("missing section [vehicle]: a problem needs a vehicle with stages")
@@ -411,14 +530,15 @@ def _vehicle(table):
     table = _as_table(table, "[vehicle]")
     stages = table.get("stages")
     if stages is not None and not isinstance(stages, list):
-        raise ProblemError(f"[vehicle].stages = {stages!r}: must be an array of [[vehicle.stages]]")
+        raise ProblemError(f"[vehicle].stages = {show(stages)}: must be an array of "
+                           "[[vehicle.stages]]")
     if not stages:
         raise ProblemError("[vehicle] has no [[vehicle.stages]]: give at least one stage")
     built = []
     for i, st in enumerate(stages):
         st = dict(_as_table(st, f"[[vehicle.stages]] #{i + 1}"))
         st.setdefault("name", f"stage{i + 1}")
-        where = f"[[vehicle.stages]] '{st['name']}'"
+        where = f"[[vehicle.stages]] {show(st['name'])}"
         if "wet_mass" in st:
             if "propellant_mass" in st:
                 raise ProblemError(f"{where}: give propellant_mass or wet_mass, not both")
@@ -437,7 +557,7 @@ def _vehicle(table):
 
 def _as_table(value, where):
     if not isinstance(value, dict):
-        raise ProblemError(f"{where} must be a table, got {value!r}")
+        raise ProblemError(f"{where} must be a table, got {show(value)}")
     return value
 
 
@@ -446,7 +566,7 @@ def _check_keys(cls, table, where):
     unknown = [k for k in table if k not in allowed]
     if unknown:
         raise ProblemError(
-            f"unknown key {unknown[0]!r} in {where}; allowed keys: {', '.join(allowed)}"
+            f"unknown key {show(unknown[0])} in {where}; allowed keys: {', '.join(allowed)}"
         )
     required = [
         f.name
