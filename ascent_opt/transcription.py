@@ -19,11 +19,20 @@ mesh, and :meth:`refined` splits chosen intervals, which is how mesh refinement
 (:func:`ascent_opt.optimize.solve` with ``mesh_tolerance``) grows them.
 """
 
+import math
+import numbers
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
 import casadi as ca
 import numpy as np
+
+from .validation import ProblemError, show
+
+#: Most intervals (segments) a uniform mesh may be asked for: far beyond any NLP IPOPT solves.
+MAX_INTERVALS = 100_000
+#: Highest Radau degree: CasADi tabulates Radau points up to degree 9.
+MAX_DEGREE = 9
 
 
 @dataclass(frozen=True)
@@ -44,20 +53,39 @@ class Discretization:
     rates: object  # evaluate() at the points: xdot and the outputs the NLP uses (dict)
 
 
+def _whole_argument(cls_name, label, value, most):
+    """``value`` as an int in [1, most], else a ProblemError naming the argument and value."""
+    call = f"{cls_name}({label}={show(value)})"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ProblemError(f"{call}: must be a whole number, at least 1")
+    if not isinstance(value, numbers.Integral) and not (math.isfinite(value)
+                                                        and value == int(value)):
+        raise ProblemError(f"{call}: must be a whole number, at least 1")
+    if value < 1:
+        raise ProblemError(f"{call}: need at least 1")
+    if value > most:
+        raise ProblemError(f"{call}: at most {most}")
+    return int(value)
+
+
 class _Mesh:
     """Intervals of normalized time shared by the transcriptions (internal)."""
 
     label = "intervals"
 
     def __init__(self, count, breaks):
+        name = type(self).__name__
         if breaks is None:
-            if int(count) < 1:
-                raise ValueError(f"{type(self).__name__}({self.label}={count}): need at least 1")
-            breaks = np.linspace(0.0, 1.0, int(count) + 1)
-        breaks = np.asarray(breaks, dtype=float)
-        if (breaks.ndim != 1 or len(breaks) < 2 or breaks[0] != 0.0 or breaks[-1] != 1.0
+            count = _whole_argument(name, self.label, count, MAX_INTERVALS)
+            breaks = np.linspace(0.0, 1.0, count + 1)
+        try:
+            breaks = np.asarray(breaks, dtype=float)
+        except (TypeError, ValueError):
+            breaks = None
+        if (breaks is None or breaks.ndim != 1 or len(breaks) < 2
+                or not np.all(np.isfinite(breaks)) or breaks[0] != 0.0 or breaks[-1] != 1.0
                 or np.any(np.diff(breaks) <= 0)):
-            raise ValueError(f"{type(self).__name__}: breaks must increase from 0 to 1")
+            raise ProblemError(f"{name}: breaks must increase from 0 to 1")
         self.breaks = breaks
         self.widths = np.diff(breaks)
 
@@ -149,6 +177,9 @@ class HermiteSimpson(_Mesh):
 
     def __init__(self, intervals=100, breaks=None, midpoint_controls=False):
         super().__init__(intervals, breaks)
+        if not isinstance(midpoint_controls, (bool, np.bool_)):
+            raise ProblemError(f"HermiteSimpson(midpoint_controls={show(midpoint_controls)}): "
+                               "must be True or False")
         self.midpoint_controls = bool(midpoint_controls)
 
     def _with_breaks(self, breaks):
@@ -229,10 +260,9 @@ class Radau(_Mesh):
     label = "segments"
 
     def __init__(self, segments=20, degree=4, breaks=None):
-        if int(degree) < 1:
-            raise ValueError(f"Radau(degree={degree}): must be >= 1")
+        degree = _whole_argument("Radau", "degree", degree, MAX_DEGREE)
         super().__init__(segments, breaks)
-        self.degree = int(degree)
+        self.degree = degree
         self._c, self._D, self._B = _radau_tables(self.degree)
 
     def _with_breaks(self, breaks):
