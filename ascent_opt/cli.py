@@ -600,8 +600,8 @@ def format_summary(doc):
     """Readable report of a ``simulate`` document (display units: km, kPa, deg)."""
     lo = doc["losses"]
     lines = [
-        f"{doc['problem']}: {doc['message']} at t = {doc['final_time']:.2f} s"
-        + ("" if doc["success"] else "  (FAILED)"),
+        f"{doc['problem']}: {doc['message']}"
+        + (f" at t = {doc['final_time']:.2f} s" if doc["success"] else "  (FAILED)"),
         "",
         "final state",
         f"  time               {doc['final_time']:12.2f} s",

@@ -476,9 +476,14 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
     Solution
         ``success`` only if verified; ``verdict`` names every miss or IPOPT's failure.
     """
-    method = method or default_method(problem)
+    if not isinstance(problem, Problem):
+        raise ProblemError(f"problem = {problem!r}: give a Problem (see load_problem)")
+    method = _checked_method(method or default_method(problem))
     steering = _checked_steering(problem, steering)
     ipopt = _checked_ipopt(ipopt)
+    if continuation not in ("auto", "always", "never"):
+        raise ProblemError(f"continuation = {continuation!r}: must be one of 'auto', "
+                           "'always', 'never'")
     if mesh_tolerance is not None and not (isinstance(mesh_tolerance, (int, float))
                                            and mesh_tolerance > 0):
         raise ProblemError(f"mesh_tolerance = {mesh_tolerance!r}: must be a positive number")
@@ -510,6 +515,16 @@ def _resolve(kw):
         guess = _guess(sol.problem, sol.plan, sol.steering, solution_trajectory(sol))
         return _solve_once(sol.problem, methods, sol.steering, None, True, guess=guess, **kw)
     return solve_on
+
+
+def _checked_method(method):
+    """A transcription, or a sequence of them (one per phase)."""
+    items = method if isinstance(method, (list, tuple)) else (method,)
+    for m in items:
+        if not isinstance(m, (Trapezoidal, HermiteSimpson, Radau)):
+            raise ProblemError(f"method = {m!r}: give a transcription, e.g. HermiteSimpson(100), "
+                               "Trapezoidal(400) or Radau(8, 4)")
+    return method
 
 
 def _checked_steering(problem, steering):

@@ -137,12 +137,12 @@ class Verification:
     max_refinements: int = 6
 
     def __post_init__(self):
-        positive("verification.path_limit", self.path_limit)
-        positive("verification.target", self.target)
-        positive("verification.angle", self.angle, "deg")
+        for name, unit in (("path_limit", ""), ("target", ""), ("angle", "deg")):
+            object.__setattr__(self, name, positive(f"verification.{name}",
+                                                    getattr(self, name), unit))
         n = self.max_refinements
         if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 20:
-            raise ProblemError(f"verification.max_refinements = {n!r}: must be an integer "
+            raise ProblemError(f"verification.max_refinements = {show(n)}: must be an integer "
                                "in [0, 20]")
 
 
@@ -398,7 +398,7 @@ def parse_objective(text):
     parts = str(text).split()
     if len(parts) != 2 or parts[0] not in ("maximize", "minimize") or parts[1] not in QUANTITIES:
         raise ProblemError(
-            f"objective = {text!r}: write 'maximize <q>' or 'minimize <q>' with q one of "
+            f"objective = {show(text)}: write 'maximize <q>' or 'minimize <q>' with q one of "
             + ", ".join(QUANTITIES)
         )
     return parts[0], parts[1]

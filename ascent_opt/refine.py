@@ -17,8 +17,8 @@ from .pathlimits import active
 from .signals import names
 from .trajectory import Event, Trajectory
 
-#: A refinement pass must cut the largest interval error estimate by this factor, and
-#: one of two passes the worst miss (relative to its allowance), or it has stalled.
+#: One of two refinement passes must cut the worst miss (relative to its allowance) below
+#: this factor times the best before them, or the refinement has stalled.
 STALL_FACTOR = 0.9
 #: Intervals whose error estimate is within this factor of the largest are split when the
 #: re-flight misses a target or the objective.
@@ -67,22 +67,20 @@ def _nodes(methods):
 
 
 def _stall(history, estimate_only):
-    """Why the refinement has stalled ("" if it has not): the error estimate no longer
-    falls, or two passes in a row have not cut the worst miss by STALL_FACTOR."""
-    if len(history) < 2:
+    """Why the refinement has stalled ("" if it has not): two passes in a row have not cut
+    the worst miss (or, with ``estimate_only``, the largest error estimate) below
+    STALL_FACTOR times the best before them."""
+    if len(history) < 3:
         return ""
-    (_, e0, _), (n1, e1, _) = history[-2], history[-1]
-    if e1 > STALL_FACTOR * e0:
-        return (f"mesh refinement stalled at {n1} nodes: the error estimate no longer falls "
-                f"({e0:.2g} -> {e1:.2g})")
-    if estimate_only or len(history) < 3:
+    k, what = (1, "the error estimate") if estimate_only else (2, "the re-flight's worst miss")
+    before = min(h[k] for h in history[:-2])
+    last = min(history[-1][k], history[-2][k])
+    if last <= STALL_FACTOR * before:
         return ""
-    before = min(h[2] for h in history[:-2])
-    if min(history[-1][2], history[-2][2]) > STALL_FACTOR * before:
-        return (f"mesh refinement stalled at {n1} nodes: the error estimate falls "
-                f"({e1:.2g}) but the re-flight's worst miss does not "
-                f"({before:.3g} -> {history[-1][2]:.3g} of its allowance)")
-    return ""
+    n, e = history[-1][0], history[-1][1]
+    return (f"mesh refinement stalled at {n} nodes: {what} no longer falls "
+            f"({before:.3g} -> {history[-1][k]:.3g}{'' if estimate_only else ' of its allowance'}"
+            f"; error estimate {e:.2g})")
 
 
 def _stopped(sol, why, history):
