@@ -53,8 +53,9 @@ EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 #: Refuse meshes whose NLP would not fit in memory: about this many bytes per collocation
-#: node and state or control (CasADi's graph, the Hessian and IPOPT's factorization).
-BYTES_PER_NODE_VARIABLE = 40_000
+#: node and state or control (CasADi's graph, the Hessian and IPOPT's factorization;
+#: measured: 0.46 GB for two_stage on Trapezoidal(6000), 1.3 GB by this estimate).
+BYTES_PER_NODE_VARIABLE = 3_000
 
 #: Units of the scalar entries of the ``simulate --json`` document (SI).
 SUMMARY_UNITS = {
@@ -76,6 +77,14 @@ SUMMARY_UNITS = {
 
 class _BadInput(Exception):
     """Bad input found by the CLI itself (reported like a ProblemError)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line ``ascent-opt: error: <message> (see <command> --help)``."""
+
+    def error(self, message):
+        print(f"{PROG}: error: {message} (see '{self.prog} --help')", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
 
 
 # ---------------------------------------------------------------- entry point
@@ -105,7 +114,7 @@ def main(argv=None) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser: one block per subcommand, each ending in ``set_defaults(func=...)``."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=PROG,
         description="Launch-vehicle ascent simulation and optimization.",
         epilog="PROBLEM is a .toml file or a bundled problem name (see 'ascent-opt list').",

@@ -578,20 +578,23 @@ def _ipopt_option_problem(name, value):
 
 @contextlib.contextmanager
 def _captured_stdout():
-    """Redirect the process's stdout (file descriptor 1, where IPOPT writes) to a temp
-    file for the block; the yielded dict holds what was written under ``"text"``."""
+    """Capture what is printed in the block, by Python (CasADi routes IPOPT's messages to
+    ``sys.stdout``) and on file descriptor 1; the yielded dict holds it under ``"text"``."""
+    import io
+
     sys.stdout.flush()
-    saved, captured = os.dup(1), {"text": ""}
+    saved, captured, py = os.dup(1), {"text": ""}, io.StringIO()
     with tempfile.TemporaryFile(mode="w+") as tmp:
         os.dup2(tmp.fileno(), 1)
         try:
-            yield captured
+            with contextlib.redirect_stdout(py):
+                yield captured
         finally:
             _flush_c_stdout()
             os.dup2(saved, 1)
             os.close(saved)
             tmp.seek(0)
-            captured["text"] = tmp.read()
+            captured["text"] = py.getvalue() + tmp.read()
 
 
 def _flush_c_stdout():
@@ -704,9 +707,12 @@ def interruptible():
         return
     hit = []
 
+    stderr = sys.stderr
+
     def stop(signum, frame):
         hit.append(signum)
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        sys.stderr = open(os.devnull, "w")  # CasADi's warning that it caught the interrupt
         raise KeyboardInterrupt  # CasADi catches it and stops IPOPT
 
     previous = signal.signal(signal.SIGINT, stop)
@@ -714,6 +720,9 @@ def interruptible():
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+        if sys.stderr is not stderr:
+            sys.stderr.close()
+            sys.stderr = stderr
     if hit:
         raise KeyboardInterrupt
 

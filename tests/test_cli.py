@@ -200,7 +200,7 @@ def test_bad_input_subprocess_has_no_traceback(tmp_path):
 def test_usage_errors_exit_2(capsys, argv):
     status, _, err = run(capsys, *argv)
     assert status == 2
-    assert "usage: ascent-opt" in err
+    assert_one_line_error(err, "--help")
 
 
 def test_help_exits_0(capsys):
