@@ -593,13 +593,19 @@ def result_document(problem, result, source=None):
     Keys: ``problem`` (name), ``description``, ``source`` (the TOML path), every entry of
     the summary (``success``, ``final_time``, ``final_mass``, ..., ``losses``; a Solution
     adds ``objective``, ``status``, ``iterations``, timings and the re-simulation check),
-    ``units`` and ``definition`` (the whole problem as a nested dict, infinite limits
-    written as ``"inf"``).
+    ``path_limits`` (each limit in force against the flight, for a solve its re-flight:
+    limit, peak, time, relative excess), ``units`` and ``definition`` (the whole problem
+    as a nested dict, infinite limits written as ``"inf"``).
     """
     doc = {"problem": problem.name, "description": problem.description,
            "source": None if source is None else str(source)}
     doc.update(result.summary())
     doc["losses"]["closure_error"] = result.losses.closure_error
+    flight = getattr(result, "resimulation", result)
+    if flight is not None:  # the limits against what was flown (a solve: its re-flight)
+        from .pathlimits import peaks
+
+        doc["path_limits"] = peaks(problem.limits, flight)
     doc["units"] = SUMMARY_UNITS
     doc["definition"] = to_dict(problem)
     return doc

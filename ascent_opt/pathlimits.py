@@ -17,12 +17,12 @@ class PathLimit:
 
     field: str  # attribute of Limits, SI
     output: str  # model output it bounds
-    symbol: str  # short name in messages and plots
+    symbol: str  # name in messages
+    short: str  # name on plots
     unit: str  # display unit
     per_unit: float  # SI value of one display unit
     two_sided: bool = False
     steered_only: bool = False  # enforced by the NLP only where it steers
-    airborne_only: bool = False  # meaningless without airflow: checked where q > 0
 
     def value(self, limits) -> float:
         """The limit in SI (inf: none)."""
@@ -44,11 +44,12 @@ class PathLimit:
 
 
 PATH_LIMITS = (
-    PathLimit("max_dynamic_pressure", "dynamic_pressure", "q", "kPa", 1e3),
-    PathLimit("max_load_factor", "load_factor", "load factor", "g", 1.0),
-    PathLimit("max_axial_load_factor", "load_factor_axial", "axial load factor", "g", 1.0),
-    PathLimit("max_q_alpha", "q_alpha", "q alpha", "Pa rad", 1.0, two_sided=True,
-              steered_only=True, airborne_only=True),
+    PathLimit("max_dynamic_pressure", "dynamic_pressure", "q", "q_max", "kPa", 1e3),
+    PathLimit("max_load_factor", "load_factor", "load factor", "n_max", "g0", 1.0),
+    PathLimit("max_axial_load_factor", "load_factor_axial", "axial load factor",
+              "axial n_max", "g0", 1.0),
+    PathLimit("max_q_alpha", "q_alpha", "q alpha", "(q alpha)_max", "Pa rad", 1.0,
+              two_sided=True, steered_only=True),
 )
 
 
@@ -63,3 +64,16 @@ def by_field(name):
         if pl.field == name:
             return pl
     raise KeyError(name)
+
+
+def peaks(limits, flight):
+    """Each path limit in force against a flown Trajectory: ``{field: {"limit", "peak",
+    "time", "excess"}}`` in SI (excess relative: +0.012 is 1.2 % over)."""
+    out = {}
+    for pl in active(limits):
+        x = np.abs(flight[pl.output]) if pl.two_sided else np.asarray(flight[pl.output])
+        k = int(np.argmax(x))
+        value = pl.value(limits)
+        out[pl.field] = {"limit": value, "peak": float(x[k]), "time": float(flight.time[k]),
+                         "excess": float(x[k] / value - 1.0)}
+    return out

@@ -16,6 +16,7 @@ the vehicle would fly with the optimal controls.
 """
 
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +26,7 @@ from matplotlib.lines import Line2D
 from matplotlib.transforms import blended_transform_factory
 
 from .losses import LOSS_SERIES, LossBudget
+from .pathlimits import active
 from .results import series_signals
 from .signals import Signal
 from .trajectory import Trajectory
@@ -235,9 +237,9 @@ def _flights(items, labels):
         if isinstance(item, Solution):
             label = label or f"{item.steering.replace('_', ' ')} ({method_text(item.method)})"
             kind = item.problem.model
-            out.append(_Flight(label, item.resimulation, item, kind))
+            out.append(_Flight(literal(label), item.resimulation, item, kind))
         elif isinstance(item, Trajectory):
-            out.append(_Flight(label or f"flight {i + 1}", item, None, item.model))
+            out.append(_Flight(literal(label or f"flight {i + 1}"), item, None, item.model))
         else:
             raise TypeError(f"cannot plot {type(item).__name__}: give Trajectory, Solution or "
                             "Comparison objects")
@@ -295,6 +297,12 @@ def _annotate_boundaries(ax, flights):
     for t, texts in groups:
         ax.text(t, 0.97, " / ".join(texts) + " ", transform=trans, rotation=90, va="top",
                 ha="right", fontsize=7.5, color="0.3", clip_on=True)
+
+
+def literal(text):
+    """``text`` shown as written: a ``$`` in a user's name is not a mathtext formula
+    (escapes only unescaped dollars, so it can be applied twice)."""
+    return re.sub(r"(?<!\\)\$", r"\\$", str(text))
 
 
 def _limit(ax, value, factor, text, color="C3"):
@@ -404,12 +412,13 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
             ax_gamma.set_title("Flight-path angle γ (air-relative)")
         axial = limits is not None and math.isfinite(limits.max_axial_load_factor)
         ax_n.set_title("Load factor (solid: total, dashed: axial)" if axial else "Load factor")
-        if limits is not None:
-            _limit(ax_q, limits.max_dynamic_pressure, 1e-3,
-                   f"q_max = {limits.max_dynamic_pressure / 1e3:g} kPa")
-            _limit(ax_n, limits.max_load_factor, 1.0, f"n_max = {limits.max_load_factor:g} g0")
-            _limit(ax_n, limits.max_axial_load_factor, 1.0,
-                   f"axial n_max = {limits.max_axial_load_factor:g} g0", color="C1")
+        panels = {"dynamic_pressure": ax_q, "load_factor": ax_n, "load_factor_axial": ax_n}
+        for pl in active(limits) if limits is not None else ():
+            if pl.output in panels:
+                value = pl.value(limits)
+                _limit(panels[pl.output], value, 1.0 / pl.per_unit,
+                       f"{pl.short} = {value / pl.per_unit:g} {pl.unit}",
+                       color="C1" if pl.output == "load_factor_axial" else "C3")
         for ax in (ax_q, ax_n):  # keep the limit lines and their labels inside
             tops = [ax.get_ylim()[1]] + [max(line.get_ydata()) for line in ax.get_lines()
                                          if line.get_linestyle() == "--"
@@ -432,7 +441,7 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
                         ax=fig.add_subplot(gs[4, :]))
         text = title if title is not None else (problem.name if problem is not None else None)
         if text:
-            fig.suptitle(text, fontsize=12, fontweight="bold")
+            fig.suptitle(literal(text), fontsize=12, fontweight="bold")
     return fig
 
 
@@ -675,7 +684,7 @@ def plot_problem(problem):
         ax_t.set_ylim(bottom=0.0)
         for ax in (ax_cd, ax_t):
             ax.legend(loc="upper right")
-        fig.suptitle(f"{problem.name}: model inputs", fontsize=12, fontweight="bold")
+        fig.suptitle(literal(f"{problem.name}: model inputs"), fontsize=12, fontweight="bold")
     return fig
 
 

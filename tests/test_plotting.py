@@ -264,3 +264,13 @@ def test_no_pyplot_backend_state_is_touched(two_stage):
     dashboard(traj)
     assert matplotlib.get_backend() == backend
     assert math.isfinite(traj.losses.total_loss)
+
+
+@pytest.mark.parametrize("name", ["a $x^2$ rocket", "costs $5", "back\\slash $"])
+def test_dollars_in_names_are_shown_as_written(name):
+    """A problem name with ``$`` is not parsed as mathtext (an unmatched one used to make
+    savefig raise)."""
+    problem = load_problem("lecture_drag_tw2").replace(name=name)
+    fig = dashboard(simulate(problem), labels=[name], title=name)
+    assert len(png_bytes(fig)) > 10_000
+    assert fig.get_suptitle().replace("\\$", "$") == name
