@@ -131,7 +131,7 @@ def test_tight_q_on_the_round_earth_is_inaccurate_and_says_why():
     assert "re-flown q exceeds max_dynamic_pressure by" in text
     assert "apogee altitude misses target.apogee_altitude" in text
     misses = reflown_misses(sol)
-    assert misses["max_dynamic_pressure"] > 5  # more than 5 % over the 20 kPa limit
+    assert misses["max_dynamic_pressure"] == pytest.approx(12.85, abs=0.3)  # % (README)
     assert misses["apogee_altitude"] > 10
     doc = sol.summary()
     assert doc["success"] is False and doc["outcome"] == "inaccurate"
