@@ -330,7 +330,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         defect_blocks.append((i, C.blocks[-1][1], scale, free))
         t_pts = t0_phase + disc.points_tau * T
         for pl in active(lim):
-            if ph.coast or (pl.steered_only and not ph.steer):
+            if ph.coast or not pl.nlp_row or (pl.steered_only and not ph.steer):
                 continue
             value = pl.value(lim)
             limit(pl.label, disc.rates[pl.output] / value, -1.0 if pl.two_sided else -np.inf,
@@ -864,7 +864,7 @@ def _with_resimulation(sol):
     traj = sim.fly_controls(sol)
     err = {n: float(traj[n][-1] - v) for n, v in sol.final.items()}
     lim = sol.problem.limits
-    worst = max((float(np.max(pl.excess(traj[pl.output], lim))) for pl in active(lim)),
+    worst = max((float(np.max(pl.excess(traj, lim))) for pl in active(lim)),
                 default=0.0)
     sol = replace(sol, resimulation=traj, resim_final_error=err,
                   resim_max_path_violation=max(worst, 0.0))

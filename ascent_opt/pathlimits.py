@@ -15,23 +15,31 @@ import numpy as np
 class PathLimit:
     """One path limit: ``output <= limit`` (``|output| <= limit`` when two-sided)."""
 
-    field: str  # attribute of Limits, SI
-    output: str  # model output it bounds
+    field: str  # attribute of Limits
+    output: str  # model output it bounds (SI)
     symbol: str  # name in messages
     short: str  # name on plots
     unit: str  # display unit
     per_unit: float  # SI value of one display unit
     two_sided: bool = False
     steered_only: bool = False  # enforced by the NLP only where it steers
+    nlp_row: bool = True  # a path constraint of the NLP (else a bound on its controls)
+    field_unit: float = 1.0  # SI value of one unit of the Limits field (deg for angles)
+    needs_airflow: bool = False  # undefined at rest in the air: checked where moving
 
     def value(self, limits) -> float:
         """The limit in SI (inf: none)."""
-        return float(getattr(limits, self.field))
+        return float(getattr(limits, self.field)) * self.field_unit
 
-    def excess(self, series, limits):
-        """Relative excess ``|output| / limit - 1`` of a series (negative: within)."""
-        x = np.abs(series) if self.two_sided else np.asarray(series)
-        return x / self.value(limits) - 1.0
+    def excess(self, flight, limits):
+        """Relative excess ``|output| / limit - 1`` along a flown Trajectory (negative:
+        within; -inf where the output is undefined)."""
+        x = np.asarray(flight[self.output])
+        x = np.abs(x) if self.two_sided else x
+        out = x / max(self.value(limits), 1e-12) - 1.0  # a zero limit: any excess is large
+        if self.needs_airflow:
+            out = np.where(np.asarray(flight["air_speed"]) > MOVING, out, -np.inf)
+        return out
 
     def amount(self, value_si):
         """An SI amount in the display unit, as text (``"12.8 kPa"``)."""
@@ -43,6 +51,9 @@ class PathLimit:
         return f"{self.symbol} exceeds {self.field}"
 
 
+#: Air speed (m/s) above which an angle of attack is defined.
+MOVING = 1.0
+
 PATH_LIMITS = (
     PathLimit("max_dynamic_pressure", "dynamic_pressure", "q", "q_max", "kPa", 1e3),
     PathLimit("max_load_factor", "load_factor", "load factor", "n_max", "g0", 1.0),
@@ -50,6 +61,11 @@ PATH_LIMITS = (
               "axial n_max", "g0", 1.0),
     PathLimit("max_q_alpha", "q_alpha", "q alpha", "(q alpha)_max", "Pa rad", 1.0,
               two_sided=True, steered_only=True),
+    # flat model: the optimizer's steering control is alpha, bounded by this limit;
+    # round model: the re-flight check only (alpha is undefined at rest on the pad)
+    PathLimit("max_angle_of_attack", "alpha", "angle of attack", "alpha_max", "deg",
+              math.pi / 180, two_sided=True, steered_only=True, nlp_row=False,
+              field_unit=math.pi / 180, needs_airflow=True),
 )
 
 
@@ -71,9 +87,9 @@ def peaks(limits, flight):
     "time", "excess"}}`` in SI (excess relative: +0.012 is 1.2 % over)."""
     out = {}
     for pl in active(limits):
-        x = np.abs(flight[pl.output]) if pl.two_sided else np.asarray(flight[pl.output])
-        k = int(np.argmax(x))
+        excess = pl.excess(flight, limits)
+        k = int(np.argmax(excess))
         value = pl.value(limits)
-        out[pl.field] = {"limit": value, "peak": float(x[k]), "time": float(flight.time[k]),
-                         "excess": float(x[k] / value - 1.0)}
+        out[pl.field] = {"limit": value, "peak": float(value * (1.0 + excess[k])),
+                         "time": float(flight.time[k]), "excess": float(excess[k])}
     return out

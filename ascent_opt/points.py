@@ -108,7 +108,7 @@ def nlp_outputs(problem, plan, objective):
     """Names of the model outputs the NLP needs at its points: the path limits in force
     and, for objectives that integrate them, the loss rates."""
     out = [pl.output for pl in active(problem.limits)
-           if not pl.steered_only or any(ph.steer for ph in plan)]
+           if pl.nlp_row and (not pl.steered_only or any(ph.steer for ph in plan))]
     if problem.model == "round":
         out.append("altitude")
     if objective is not None or parse_objective(problem.objective)[1] == "total_loss":

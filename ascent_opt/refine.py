@@ -107,7 +107,7 @@ def _intervals_to_split(sol, errors, tol):
         split.append(marks)
     flight, allowed = sol.resimulation, sol.problem.verification.path_limit
     for pl in active(sol.problem.limits):
-        over = pl.excess(flight[pl.output], sol.problem.limits) > 0.5 * allowed
+        over = pl.excess(flight, sol.problem.limits) > 0.5 * allowed
         for i, (res, method) in enumerate(zip(sol.phases, sol.method, strict=True)):
             t = flight.time[over & (flight.phase == i)]
             if t.size:

@@ -107,7 +107,7 @@ def path_limit_checks(problem, flight, allowed):
     """Every path limit in force against the whole re-flight (between nodes too)."""
     out = []
     for pl in active(problem.limits):
-        excess = pl.excess(flight[pl.output], problem.limits)
+        excess = pl.excess(flight, problem.limits)
         k = int(np.argmax(excess))
         worst = max(float(excess[k]), 0.0)
         out.append(Check(pl.field, 100 * worst, 100 * allowed, "%", worst <= allowed,

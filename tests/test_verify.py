@@ -237,3 +237,20 @@ def test_solve_refuses_bad_arguments_by_name(kwargs, match, capfd):
         solve(load_problem("goddard_cops"), **kwargs)
     out, _ = capfd.readouterr()
     assert "Valid Settings" not in out and "###" not in out  # not IPOPT's manual page
+
+
+def test_every_path_limit_is_checked_on_the_reflight():
+    """q alpha (constrained by the NLP) and the angle of attack (on the round Earth not an
+    NLP constraint) are both checked between nodes. Measured: ascent200 with q alpha <=
+    2000 Pa rad re-flies to 1915 Pa rad, verified; delta3 with alpha <= 10 deg re-flies to
+    24.8 deg just after lift-off, inaccurate."""
+    p = load_problem("ascent200")
+    sol = solve(p.replace(limits=dataclasses.replace(p.limits, max_q_alpha=2000.0)))
+    assert sol.success
+    assert np.max(np.abs(sol.resimulation["q_alpha"])) <= 2000.0 * 1.01
+    assert "max_q_alpha" in [c.name for c in sol.verdict.checks]
+    p = load_problem("delta3")
+    sol = solve(p.replace(limits=dataclasses.replace(p.limits, max_angle_of_attack=10.0)),
+                refine=False)
+    assert sol.outcome == "inaccurate"
+    assert "re-flown angle of attack exceeds max_angle_of_attack by" in sol.verdict.text()
