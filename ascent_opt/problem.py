@@ -96,13 +96,30 @@ class Guidance:
 
 @dataclass(frozen=True)
 class Limits:
-    """Path limits; ``inf`` means no limit."""
+    """Path limits; ``inf`` means no limit. The optimizer enforces them at its points,
+    and every re-flight is checked against all of them between nodes (within
+    ``verification.path_limit``); :mod:`ascent_opt.pathlimits` lists them.
+
+    Parameters
+    ----------
+    max_dynamic_pressure : float
+        q = rho V^2 / 2 of the air-relative speed (Pa).
+    max_load_factor : float
+        Total sensed (non-gravitational) acceleration over g0.
+    max_axial_load_factor : float
+        Sensed acceleration along the body axis over g0.
+    max_q_alpha : float
+        |q alpha| (Pa rad), alpha the angle of attack.
+    max_angle_of_attack : float
+        |alpha| (deg): on the flat model the bound of the optimizer's steering control;
+        on the round Earth checked on the re-flight (where there is airflow).
+    """
 
     max_dynamic_pressure: float = math.inf  # Pa
     max_load_factor: float = math.inf  # total sensed acceleration / g0
     max_axial_load_factor: float = math.inf  # along the body axis / g0
     max_q_alpha: float = math.inf  # Pa rad
-    max_angle_of_attack: float = 90.0  # deg, bound on the optimizer's steering
+    max_angle_of_attack: float = 90.0  # deg
 
     def __post_init__(self):
         for name, unit in (("max_dynamic_pressure", "Pa"), ("max_load_factor", ""),
