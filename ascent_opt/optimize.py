@@ -861,7 +861,10 @@ def _guess_from_solution(problem, sol, steering):
 def _with_resimulation(sol):
     """Re-fly the optimal controls with CVODES and give the verdict: the terminal miss,
     the worst path-limit excess between nodes, each target and the objective."""
-    traj = sim.fly_controls(sol)
+    try:
+        traj = sim.fly_controls(sol)
+    except sim.SimulationError as e:  # the controls cannot be flown: not an answer
+        return replace(sol, verdict=Verdict("inaccurate", (f"the re-flight failed: {e}",)))
     err = {n: float(traj[n][-1] - v) for n, v in sol.final.items()}
     lim = sol.problem.limits
     worst = max((float(np.max(pl.excess(traj, lim))) for pl in active(lim)),

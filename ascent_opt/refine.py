@@ -36,7 +36,12 @@ def refine_until_verified(sol, tol, budget, solve_on):
     for k in range(budget + 1):
         if k == 0 and sol.success and tol is None:
             return sol  # verified on the first mesh: nothing to refine
-        errors = interval_errors(sol)
+        if sol.resimulation is None:  # the re-flight failed: nothing to refine from
+            return sol
+        try:
+            errors = interval_errors(sol)
+        except sim.SimulationError as e:
+            return _stopped(best or sol, f"mesh refinement stopped: {e}", history)
         worst_err = max(float(e.max()) for e in errors)
         history.append((_nodes(sol.method), worst_err, sol.verdict.worst()))
         sol = replace(sol, mesh_errors=tuple(float(e.max()) for e in errors))

@@ -254,3 +254,18 @@ def test_every_path_limit_is_checked_on_the_reflight():
                 refine=False)
     assert sol.outcome == "inaccurate"
     assert "re-flown angle of attack exceeds max_angle_of_attack by" in sol.verdict.text()
+
+
+def test_a_reflight_the_integrator_cannot_fly_is_inaccurate_not_an_exception(monkeypatch):
+    import ascent_opt.optimize as optimize
+
+    def fails(solution):
+        raise optimize.sim.SimulationError("integrator failed in phase burn at t = 1.0 s: "
+                                           "CV_TOO_MUCH_WORK")
+
+    monkeypatch.setattr(optimize.sim, "fly_controls", fails)
+    sol = solve(load_problem("goddard_cops"), HermiteSimpson(20))
+    assert sol.converged and sol.outcome == "inaccurate" and sol.resimulation is None
+    assert sol.verdict.reasons == ("the re-flight failed: integrator failed in phase burn at "
+                                   "t = 1.0 s: CV_TOO_MUCH_WORK",)
+    assert sol.summary()["outcome"] == "inaccurate"
