@@ -52,6 +52,7 @@ EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141  # as if killed by SIGPIPE, like other command-line tools
 #: Refuse meshes whose NLP would not fit in memory: about this many bytes per collocation
 #: node and state or control (CasADi's graph, the Hessian and IPOPT's factorization;
 #: measured: 0.46 GB for two_stage on Trapezoidal(6000), 1.3 GB by this estimate).
@@ -105,6 +106,9 @@ def main(argv=None) -> int:
         return EXIT_INTERRUPTED
     except (ProblemError, _BadInput) as e:
         return _error(str(e))
+    except BrokenPipeError:  # the reader went away (``ascent-opt list | head``)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except OSError as e:  # unreadable problem, unwritable --out / --plot
         where = f": {e.filename}" if e.filename else ""
         return _error(f"{e.strerror or e}{where}")

@@ -8,6 +8,7 @@ import math
 import os
 import stat
 import tomllib
+from importlib import resources
 from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 
@@ -28,7 +29,8 @@ from .validation import (
 )
 from .vehicle import Stage, Vehicle
 
-PROBLEMS_DIR = Path(__file__).resolve().parent.parent / "problems"
+#: The bundled problem files: package data, installed with the package (also from a wheel).
+PROBLEMS_DIR = Path(str(resources.files("ascent_opt").joinpath("problems")))
 
 PROGRAMS = ("gravity_turn", "pitch_rate", "pitch_table", "vertical")
 STEERING = ("gravity_turn", "free", "vertical")

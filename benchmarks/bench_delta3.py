@@ -54,7 +54,8 @@ from peer_runs import run_process  # noqa: E402
 
 from ascent_opt import HermiteSimpson, Radau, load_problem, solve  # noqa: E402
 
-PEERS_DIR = Path(os.environ.get("PEERS_DIR", "/work/shared/peers")).expanduser()
+#: The peer scripts: ``shared/peers`` beside the repository (``$PEERS_DIR`` overrides).
+PEERS_DIR = Path(os.environ.get("PEERS_DIR", ROOT.parent / "shared" / "peers")).expanduser()
 PEERS_VENVS = Path(os.environ.get("PEERS_VENVS", "~/.cache/peers-work")).expanduser()
 PROBLEM = "delta3"
 REF_MASS = 7529.712287  # kg, yapss (LGL 4 x 5 x 5); Betts 2010: 7529.712412

@@ -62,7 +62,8 @@ from peer_runs import TIMED_OUT, run_process  # noqa: E402
 
 from ascent_opt import HermiteSimpson, Trapezoidal, load_problem, solve  # noqa: E402
 
-PEERS_DIR = Path(os.environ.get("PEERS_DIR", "/work/shared/peers")).expanduser()
+#: The peer scripts: ``shared/peers`` beside the repository (``$PEERS_DIR`` overrides).
+PEERS_DIR = Path(os.environ.get("PEERS_DIR", ROOT.parent / "shared" / "peers")).expanduser()
 PEERS_VENVS = Path(os.environ.get("PEERS_VENVS", "~/.cache/peers-work")).expanduser()
 PEERS = ("casadi", "rockit", "dymos")
 PEER_LABEL = {"casadi": "casadi-opti", "rockit": "rockit", "dymos": "dymos"}
