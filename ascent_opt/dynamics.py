@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import casadi as ca
+import numpy as np
 
 from . import aero, gravity, propulsion
 from .atmosphere import Atmosphere
@@ -67,7 +68,9 @@ LOSS_RATES = ("ideal_rate", "gravity_loss_rate", "drag_loss_rate", "steering_los
 
 @dataclass(frozen=True)
 class Model:
-    """A point-mass model: signal tables and the one CasADi Function ``f``.
+    """A point-mass model: signal tables, the one CasADi Function ``f``, and the behaviour
+    every consumer needs (the model protocol), so that the simulator, the transcriptions,
+    the re-flight, the verdict and the results never ask which model it is.
 
     ``f(t, x, u, p)`` returns ``xdot`` followed by every output in ``outputs``,
     all named, so ``model.f(t=t, x=x, u=u, p=p)["dynamic_pressure"]`` works.
@@ -80,6 +83,16 @@ class Model:
     outputs: tuple[Signal, ...]
     f: ca.Function
     air_velocity: ca.Function | None = None  # round model: x -> air-relative velocity (m/s)
+    earth: Earth = Earth()
+
+    #: The series of a flown Trajectory that is the speed of the speed budget.
+    speed_series = "V"
+    #: The steering law that holds the thrust vertical during a vertical rise.
+    rise_law = "along"
+    #: Whether the optimizer can fly a gravity turn (pitch-over and kick) on this model.
+    gravity_turn = True
+    #: Whether an instantaneous kick changes the speed (then counted as steering loss).
+    kick_costs_speed = False
 
     def index(self, name):
         """Position of a state in ``x``."""
@@ -92,6 +105,291 @@ class Model:
     @property
     def nu(self):
         return len(self.controls)
+
+    def stage_parameters(self, stage, g0, vertical=False):
+        """Parameter vector ``p`` of a :class:`~ascent_opt.vehicle.Stage` (SI)."""
+        return np.array([stage.thrust_vac, stage.mass_flow_at(g0), stage.exit_area,
+                         stage.reference_area, stage.lift_curve_slope])
+
+
+@dataclass(frozen=True)
+class FlatModel(Model):
+    """The flat-earth vertical-plane model, states (V, gamma, h, range, m)."""
+
+    def speed_altitude(self, x):
+        """Speed (m/s) and altitude (m) of a state, as expressions or floats."""
+        return x[0], x[2]
+
+    def flight_path_angle_deg(self, x):
+        """Flight-path angle of a numeric state (deg)."""
+        return math.degrees(x[1])
+
+    def stage_parameters(self, stage, g0, vertical=False):
+        return np.append(super().stage_parameters(stage, g0), 1.0 if vertical else 0.0)
+
+    def initial_state(self, problem):
+        """State at t = 0 (SI): the problem's ``initial`` section at lift-off mass."""
+        ini = problem.initial
+        return np.array([ini.speed, math.radians(ini.flight_path_angle), ini.altitude,
+                         ini.range, problem.vehicle.liftoff_mass])
+
+    def state_scale(self, problem):
+        """Reference magnitudes (SI): circular speed, 1 rad, R/10, lift-off mass."""
+        r = self.earth.radius
+        v = math.sqrt(self.earth.mu / r)
+        return np.array([v, 1.0, 0.1 * r, 0.1 * r, problem.vehicle.liftoff_mass])
+
+    def budget_start(self, problem):
+        """``(initial speed, rotation)`` of the speed budget (no rotation), m/s."""
+        return float(problem.initial.speed), 0.0
+
+    def pitch_over(self, problem, x, angle_deg):
+        """State after the kick: the flight-path angle ``angle_deg`` from vertical."""
+        x = np.array(x, dtype=float)
+        x[1] = math.radians(90.0 - angle_deg)
+        return x
+
+    def starts_at_rest(self, problem):
+        """Whether the flight starts at rest on the ground (then it must lift off)."""
+        return problem.initial.speed == 0 and problem.initial.altitude <= 0
+
+    def vertical_state(self, x):
+        """``(state pointing the velocity up, controls with the thrust up)`` at ``x``."""
+        x = np.array(x, dtype=float)
+        x[1] = math.pi / 2
+        return x, np.zeros(self.nu)
+
+    def up_component(self, xdot, x):
+        """The vertical (up) component of the acceleration in ``xdot`` (m/s^2)."""
+        return float(xdot[0])
+
+    def held_states(self, problem, phase, x_init):
+        """States a vertical phase holds at their initial values, ``{index: value}``:
+        the flight-path angle (and, flying straight up, the range)."""
+        if not phase.vertical:
+            return {}
+        ig, ir = self.index("gamma"), self.index("range")
+        held = {ig: float(x_init[ig])}
+        if problem.initial.flight_path_angle == 90.0:
+            held[ir] = float(x_init[ir])
+        return held
+
+    def state_bounds(self, problem, phase):
+        """Simple bounds of the states in a phase (SI)."""
+        lbx, ubx = _mass_bounds(self, problem, phase)
+        lbx[0] = 0.0
+        lbx[1], ubx[1] = -math.pi / 2, math.pi / 2
+        lbx[2] = min(0.0, problem.initial.altitude)
+        return lbx, ubx
+
+    def unit_controls(self, us):
+        """Controls at the points as the model takes them (here: as they are)."""
+        return us
+
+    def steering_controls(self, add, problem, phase, n, guess):
+        """The steering rows of a phase's control matrix (``add(shape, lb, ub, x0, scale)``
+        makes decision variables): the thrust angle alpha where it steers, else 0."""
+        if not phase.steer:
+            return ca.DM.zeros(1, n), []
+        amax = math.radians(problem.limits.max_angle_of_attack)
+        return add((1, n), -amax, amax, 0.0, 1.0), []
+
+    def flies_attitude(self, phase):
+        """A solved phase is re-flown holding the pitch attitude theta = gamma + alpha of
+        its nodes (holding alpha would follow gamma's unstable near-vertical dynamics)."""
+        return phase.steer
+
+    def final_quantities(self, x):
+        """Target quantities of a numeric final state (SI, angles in deg)."""
+        return {"altitude": float(x[2]), "speed": float(x[0]),
+                "flight_path_angle": math.degrees(float(x[1]))}
+
+    def air_speed(self, x):
+        """Air-relative speed of a numeric state in calm air (m/s)."""
+        return float(x[0])
+
+    def to_attitude(self, U, gamma):
+        """Control rows with the thrust angle alpha replaced by the pitch gamma + alpha."""
+        U = np.array(U, dtype=float)
+        U[1] += gamma
+        return U
+
+    def steering_law(self, kind, t, x, w, table):
+        """Controls u(t, x) of a steering law (SX): ``along`` and ``vertical`` thrust along
+        the velocity (alpha = 0); ``pitch_rate``: pitch theta = w1 - w2 (t - w3);
+        ``pitch_table``: theta interpolated from ``table`` rows (t s, theta deg);
+        ``controls`` / ``attitude``: see :func:`node_controls`. w[0] is the throttle."""
+        if kind in ("controls", "attitude"):
+            u = node_controls(self, t, w, table)
+            return u if kind == "controls" else ca.vertcat(u[0], u[1] - x[1])
+        gam = x[1]
+        if kind in ("along", "vertical"):
+            alpha = 0
+        elif kind == "pitch_rate":
+            alpha = w[1] - w[2] * (t - w[3]) - gam
+        else:
+            times, pitch = zip(*table, strict=True)
+            theta = ca.interpolant("pitch", "linear", [list(times)], list(np.radians(pitch)))
+            alpha = theta(t) - gam
+        return ca.vertcat(w[0], alpha)
+
+
+@dataclass(frozen=True)
+class RoundModel(Model):
+    """The round, rotating Earth in inertial axes, states (r, v, m)."""
+
+    speed_series = "speed"
+    rise_law = "vertical"
+    gravity_turn = False
+    kick_costs_speed = True
+
+    def speed_altitude(self, x):
+        """Inertial speed (m/s) and altitude (m) of a state, as expressions."""
+        return ca.sqrt(ca.sumsqr(x[3:6])), ca.sqrt(ca.sumsqr(x[0:3])) - self.earth.radius
+
+    def flight_path_angle_deg(self, x):
+        """Air-relative flight-path angle of a numeric state (deg; 90 at rest)."""
+        v_rel = np.asarray(self.air_velocity(x)).ravel()
+        r = np.asarray(x[0:3], float)
+        up = r / np.linalg.norm(r)
+        v_up = float(v_rel @ up)
+        v_h = float(np.linalg.norm(v_rel - v_up * up))
+        return 90.0 if np.hypot(v_up, v_h) < 1e-2 else math.degrees(math.atan2(v_up, v_h))
+
+    def initial_state(self, problem):
+        """At rest on the pad (rotating with the Earth), at lift-off mass."""
+        from .earth import pad_state
+
+        r, v = pad_state(problem.site, self.earth)
+        return np.concatenate([r, v, [problem.vehicle.liftoff_mass]])
+
+    def state_scale(self, problem):
+        """Canonical scales: Earth radius, circular speed, lift-off mass."""
+        r = self.earth.radius
+        v = math.sqrt(self.earth.mu / r)
+        return np.array([r, r, r, v, v, v, problem.vehicle.liftoff_mass])
+
+    def budget_start(self, problem):
+        """``(initial Earth-relative speed, rotation)``: the inertial speed the pad already
+        has, Omega (R + h) cos L, is the rotation term, m/s."""
+        x0 = self.initial_state(problem)
+        v0_rel = float(np.linalg.norm(np.asarray(self.air_velocity(x0))))
+        return v0_rel, float(np.linalg.norm(x0[3:6])) - v0_rel
+
+    def pitch_over(self, problem, x, angle_deg):
+        """State after the kick: the air-relative velocity tilted ``angle_deg`` from
+        vertical toward the launch azimuth, its magnitude kept."""
+        from .earth import local_frame
+
+        x = np.array(x, dtype=float)
+        gam = math.radians(90.0 - angle_deg)
+        v_rel = np.asarray(self.air_velocity(x)).ravel()
+        lat = math.degrees(math.asin(x[2] / np.linalg.norm(x[:3])))
+        lon = math.degrees(math.atan2(x[1], x[0]))
+        up, east, north = local_frame(lat, lon)
+        az = math.radians(problem.site.azimuth)
+        heading = math.sin(az) * east + math.cos(az) * north
+        v_new = np.linalg.norm(v_rel) * (math.sin(gam) * up + math.cos(gam) * heading)
+        x[3:6] = x[3:6] + v_new - v_rel
+        return x
+
+    def starts_at_rest(self, problem):
+        return True
+
+    def vertical_state(self, x):
+        x = np.array(x, dtype=float)
+        u = np.zeros(self.nu)
+        u[1:4] = x[:3] / np.linalg.norm(x[:3])
+        return x, u
+
+    def up_component(self, xdot, x):
+        up = np.asarray(x[:3], float) / np.linalg.norm(x[:3])
+        return float(np.dot(xdot[3:6], up))
+
+    def held_states(self, problem, phase, x_init):
+        return {}
+
+    def state_bounds(self, problem, phase):
+        return _mass_bounds(self, problem, phase)
+
+    def unit_controls(self, us):
+        """Controls at the points with the thrust direction renormalized (Hermite-Simpson
+        midpoints average two unit vectors); the norm is ``sqrt(|u|^2 + eps^2)``, so a
+        zero iterate stays finite."""
+        norm = ca.sqrt(ca.sum1(us[1:4, :] ** 2) + DIRECTION_EPS**2)
+        return ca.vertcat(us[0, :], us[1:4, :] / ca.repmat(norm, 3, 1))
+
+    def steering_controls(self, add, problem, phase, n, guess):
+        """The thrust direction at every control node, a unit vector (its norm is
+        constrained); started from the guess's direction."""
+        d0 = np.vstack([guess[c] for c in ("ux", "uy", "uz")])
+        d0 = d0 / np.maximum(np.linalg.norm(d0, axis=0), 1e-12)
+        direction = add((3, n), -1.0, 1.0, d0, 1.0)
+        norm = ("thrust direction norm", ca.sum1(direction ** 2) - 1) if phase.steer else None
+        return direction, [norm] if norm else []
+
+    def flies_attitude(self, phase):
+        return False
+
+    def air_speed(self, x):
+        return float(np.linalg.norm(np.asarray(self.air_velocity(x)).ravel()))
+
+    def steering_law(self, kind, t, x, w, table):
+        """Controls u(t, x) of a steering law (SX): ``vertical`` thrust along the local
+        vertical, ``along`` the air-relative velocity; ``controls``: see
+        :func:`node_controls`, the direction renormalized (interpolated unit vectors are
+        shorter than 1). w[0] is the throttle."""
+        if kind == "controls":
+            u = node_controls(self, t, w, table)
+            return ca.vertcat(u[0], u[1:4] / safe_norm(u[1:4], 1e-12))
+        if kind == "vertical":
+            direction = x[0:3] / safe_norm(x[0:3], 1.0)
+        elif kind == "along":
+            v_rel = self.air_velocity(x)
+            direction = v_rel / safe_norm(v_rel, SPEED_EPS)
+        else:
+            raise NotImplementedError(f"guidance program {kind!r} needs the flat model")
+        return ca.vertcat(w[0], direction)
+
+    def final_quantities(self, x):
+        """Target quantities of a numeric final state (SI, angles in deg): altitude,
+        inertial speed and flight-path angle, and the orbit."""
+        from . import orbit
+
+        r, v = np.asarray(x[0:3], float), np.asarray(x[3:6], float)
+        mu, R = self.earth.mu, self.earth.radius
+        speed = float(np.linalg.norm(v))
+        el = orbit.elements_from_state(r, v, mu)
+        a, e = el["a"], el["e"]
+        return {
+            "altitude": float(np.linalg.norm(r)) - R, "speed": speed,
+            "flight_path_angle": math.degrees(math.asin(np.dot(r, v) / (np.linalg.norm(r)
+                                                                        * speed))),
+            "inclination": math.degrees(el["i"]),
+            "perigee_altitude": a * (1 - e) - R, "apogee_altitude": a * (1 + e) - R,
+            "semi_major_axis": a, "eccentricity": e,
+            "raan": math.degrees(el["raan"]), "argument_of_perigee": math.degrees(el["argp"]),
+        }
+
+
+#: Regularization of the thrust-direction norm (finite, smooth derivatives at 0).
+DIRECTION_EPS = 1e-6
+
+
+def node_controls(model, t, w, table):
+    """Every control interpolated linearly in a phase's normalized time
+    tau = (t - w0) / w1 through the node values w[2:] on the grid ``table`` (SX)."""
+    interp = ca.interpolant("u_nodes", "linear", [list(table)], model.nu)
+    return interp((t - w[0]) / w[1], w[2:])
+
+
+def _mass_bounds(model, problem, phase):
+    """State bounds with only the mass bounded: the phase's minimum and ignition masses."""
+    lbx, ubx = np.full(model.nx, -np.inf), np.full(model.nx, np.inf)
+    im = model.index("m")
+    lbx[im] = phase.min_mass
+    ubx[im] = problem.vehicle.mass_at_ignition(phase.stage)
+    return lbx, ubx
 
 
 def _drag_aero(atmosphere, cd_model, h, air_speed, p):
@@ -184,7 +482,7 @@ def flat_model(earth=None, atmosphere=None, drag_coefficient=0.0, gravity_model=
         "drag_loss_rate": -aero_along / m,
         "steering_loss_rate": T * (1 - cos_a) / m,
     }
-    return _make("flat", states, controls, params, t, x, u, p, xdot, out)
+    return _make(FlatModel, earth, states, controls, params, t, x, u, p, xdot, out)
 
 
 @lru_cache(maxsize=32)
@@ -268,10 +566,13 @@ def round_model(earth=None, atmosphere=None, drag_coefficient=0.0):
     }
     extra = table(("speed", "m/s", "inertial speed"), ("radius", "m", "distance from centre"))
     air_velocity = ca.Function("air_velocity", [x], [v_rel], ["x"], ["v_rel"])
-    return _make("round", states, controls, params, t, x, u, p, xdot, out, extra, air_velocity)
+    return _make(RoundModel, earth, states, controls, params, t, x, u, p, xdot, out, extra,
+                 air_velocity)
 
 
-def _make(kind, states, controls, params, t, x, u, p, xdot, out, extra=(), air_velocity=None):
+def _make(cls, earth, states, controls, params, t, x, u, p, xdot, out, extra=(),
+          air_velocity=None):
+    kind = "flat" if cls is FlatModel else "round"
     outputs = COMMON_OUTPUTS + tuple(extra)
     # shared subexpressions (density, pressure and speed of sound all evaluate the
     # atmosphere at the same h) computed once: fewer operations for every caller,
@@ -279,4 +580,4 @@ def _make(kind, states, controls, params, t, x, u, p, xdot, out, extra=(), air_v
     exprs = ca.cse([xdot] + [ca.SX(out[s.name]) for s in outputs])
     f = ca.Function(f"{kind}_eom", [t, x, u, p], exprs, ["t", "x", "u", "p"],
                     ["xdot"] + list(names(outputs)))
-    return Model(kind, states, controls, params, outputs, f, air_velocity)
+    return cls(kind, states, controls, params, outputs, f, air_velocity, earth)

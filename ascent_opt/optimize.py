@@ -458,7 +458,7 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
         ``mesh_history`` say how it went.
     mesh_tolerance : float
         Also refine until every interval's error estimate (the relative miss of an
-        explicit integration across it, :func:`ascent_opt.simulate.interval_errors`)
+        explicit integration across it, :func:`ascent_opt.refine.interval_errors`)
         is below this.
     resimulate : bool
         Re-fly the optimum with CVODES and verify it (default). ``False`` leaves the

@@ -24,11 +24,9 @@ import casadi as ca
 import numpy as np
 
 from . import dynamics
-from .earth import local_frame, pad_state
 from .losses import LOSS_SERIES, LossBudget
 from .problem import Guidance, Problem
 from .signals import names
-from .smooth import safe_norm
 from .trajectory import Event, Trajectory
 
 N_GRID = 201  # output points per segment
@@ -39,76 +37,44 @@ TOL = 1e-9  # CVODES relative and absolute tolerance (states scaled to order one
 # ---------------------------------------------------------------- problem -> model data
 
 
+#: How a problem's ``model`` name becomes its Model (with a stage's aerodynamics).
+MODELS = {
+    "flat": lambda problem, cd: dynamics.flat_model(
+        problem.earth, problem.atmosphere, cd, problem.flat_gravity,
+        problem.site.azimuth if problem.atmosphere.wind else 90.0),
+    "round": lambda problem, cd: dynamics.round_model(problem.earth, problem.atmosphere, cd),
+}
+
+
 def model_for(problem: Problem, stage: int = 0) -> dynamics.Model:
-    """The model Function set of ``problem`` with the aerodynamics of ``stage``."""
-    cd = problem.vehicle.stages[stage].drag_coefficient
-    if problem.model == "flat":
-        return dynamics.flat_model(problem.earth, problem.atmosphere, cd, problem.flat_gravity,
-                                   problem.site.azimuth if problem.atmosphere.wind else 90.0)
-    return dynamics.round_model(problem.earth, problem.atmosphere, cd)
+    """The model of ``problem`` with the aerodynamics of ``stage``."""
+    return MODELS[problem.model](problem, problem.vehicle.stages[stage].drag_coefficient)
 
 
 def stage_parameters(problem: Problem, stage: int, vertical: bool = False) -> np.ndarray:
     """Model parameter vector ``p`` of a stage, in the order of ``model.parameters``."""
-    s = problem.vehicle.stages[stage]
-    p = [s.thrust_vac, s.mass_flow_at(problem.earth.g0), s.exit_area, s.reference_area,
-         s.lift_curve_slope]
-    if problem.model == "flat":
-        p.append(1.0 if vertical else 0.0)
-    return np.array(p)
+    return model_for(problem, stage).stage_parameters(problem.vehicle.stages[stage],
+                                                      problem.earth.g0, vertical)
 
 
 def state_scale(problem: Problem) -> np.ndarray:
-    """Reference magnitude of each state (SI) from the Earth and the lift-off mass:
-    circular speed sqrt(mu/R) for speeds, R (round) or R/10 (flat) for lengths."""
-    m0 = problem.vehicle.liftoff_mass
-    r = problem.earth.radius
-    v = math.sqrt(problem.earth.mu / r)
-    if problem.model == "flat":
-        return np.array([v, 1.0, 0.1 * r, 0.1 * r, m0])
-    return np.array([r, r, r, v, v, v, m0])
+    """Reference magnitude of each state (SI), from the model (:meth:`Model.state_scale`)."""
+    return model_for(problem).state_scale(problem)
 
 
 def budget_start(problem: Problem):
-    """``(initial Earth-relative speed, rotation)`` of the speed budget, m/s: the speed
-    change is counted from the first; on the round Earth the inertial speed the pad
-    already has, Omega (R + h) cos L, is the rotation term (0 on the flat Earth)."""
-    x0 = initial_state(problem)
-    if problem.model == "flat":
-        return float(x0[0]), 0.0
-    v0_rel = float(np.linalg.norm(np.asarray(model_for(problem).air_velocity(x0))))
-    return v0_rel, float(np.linalg.norm(x0[3:6])) - v0_rel
+    """``(initial Earth-relative speed, rotation)`` of the speed budget, m/s."""
+    return model_for(problem).budget_start(problem)
 
 
 def initial_state(problem: Problem) -> np.ndarray:
-    """State vector at t = 0 (SI): the flat model's ``initial``, or at rest on the pad."""
-    m0 = problem.vehicle.liftoff_mass
-    if problem.model == "flat":
-        ini = problem.initial
-        gam = math.radians(ini.flight_path_angle)
-        return np.array([ini.speed, gam, ini.altitude, ini.range, m0])
-    r, v = pad_state(problem.site, problem.earth)
-    return np.concatenate([r, v, [m0]])
+    """State vector at t = 0 (SI)."""
+    return model_for(problem).initial_state(problem)
 
 
 def pitch_over(problem: Problem, x, angle_deg):
-    """State after the pitch-over kick: the air-relative velocity tilted ``angle_deg``
-    from vertical toward the launch azimuth, its magnitude kept."""
-    x = np.array(x, dtype=float)
-    gam = math.radians(90.0 - angle_deg)
-    if problem.model == "flat":
-        x[1] = gam
-        return x
-    model = model_for(problem)
-    v_rel = np.asarray(model.air_velocity(x)).ravel()
-    lat = math.degrees(math.asin(x[2] / np.linalg.norm(x[:3])))
-    lon = math.degrees(math.atan2(x[1], x[0]))
-    up, east, north = local_frame(lat, lon)
-    az = math.radians(problem.site.azimuth)
-    heading = math.sin(az) * east + math.cos(az) * north
-    v_new = np.linalg.norm(v_rel) * (math.sin(gam) * up + math.cos(gam) * heading)
-    x[3:6] = x[3:6] + v_new - v_rel
-    return x
+    """State after the pitch-over kick of ``angle_deg`` from vertical."""
+    return model_for(problem).pitch_over(problem, x, angle_deg)
 
 
 # ---------------------------------------------------------------- steering laws
@@ -124,41 +90,9 @@ def _law_size(model, kind, table):
 
 
 def _law(model, kind, t, x, w, table):
-    """Controls u(t, x) of a steering law, as an SX expression.
-
-    along: thrust along the air-relative velocity (gravity turn); vertical: thrust
-    along the local vertical; pitch_rate: pitch theta = w1 - w2 (t - w3);
-    pitch_table: pitch interpolated from ``table`` rows (t, theta deg), flat model;
-    controls: every control interpolated linearly in the phase's normalized time
-    tau = (t - w0) / w1 through node values w[2:] on the grid ``table``;
-    attitude (flat model): the same for throttle and pitch theta, alpha = theta - gamma.
-    """
-    if kind in ("controls", "attitude"):
-        interp = ca.interpolant("u_nodes", "linear", [list(table)], model.nu)
-        u = interp((t - w[0]) / w[1], w[2:])
-        if model.kind == "round":  # interpolated directions are shorter than 1
-            return ca.vertcat(u[0], u[1:4] / safe_norm(u[1:4], 1e-12))
-        return u if kind == "controls" else ca.vertcat(u[0], u[1] - x[1])
-    pitch_table = table
-    if model.kind == "flat":
-        gam = x[1]
-        if kind in ("along", "vertical"):
-            alpha = 0
-        elif kind == "pitch_rate":
-            alpha = w[1] - w[2] * (t - w[3]) - gam
-        else:
-            times, pitch = zip(*pitch_table, strict=True)
-            theta = ca.interpolant("pitch", "linear", [list(times)], list(np.radians(pitch)))
-            alpha = theta(t) - gam
-        return ca.vertcat(w[0], alpha)
-    if kind == "vertical":
-        direction = x[0:3] / safe_norm(x[0:3], 1.0)
-    elif kind == "along":
-        v_rel = model.air_velocity(x)
-        direction = v_rel / safe_norm(v_rel, dynamics.SPEED_EPS)
-    else:
-        raise NotImplementedError(f"guidance program {kind!r} needs the flat model")
-    return ca.vertcat(w[0], direction)
+    """Controls u(t, x) of a steering law, as an SX expression (the model's
+    :meth:`steering_law`)."""
+    return model.steering_law(kind, t, x, w, table)
 
 
 @dataclass(frozen=True)
@@ -432,8 +366,7 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
     if problem.stop_altitude is not None:
         stops.insert(0, _Stop("stop_altitude", "altitude", problem.stop_altitude, 1))
     stops = tuple(stops)
-    pad = ("vertical" if problem.model == "round" or g.program == "vertical" else "along",
-           g.throttle)
+    pad = ("vertical" if g.program == "vertical" else model_for(problem).rise_law, g.throttle)
     try:
         tw = liftoff_thrust_to_weight(problem, g.throttle)
         if tw is not None and not tw >= 1.0:
@@ -501,22 +434,15 @@ def liftoff_thrust_to_weight(problem: Problem, throttle: float) -> float | None:
     model's gravity there (flat: g0 or mu / (R + h)^2; round: the radial component of the
     inverse-square (+ J2) gravity). Below 1 the vehicle cannot leave the pad.
     """
-    if problem.model == "flat" and (problem.initial.speed > 0 or problem.initial.altitude > 0):
-        return None
     model = model_for(problem)
-    x = initial_state(problem)
+    if not model.starts_at_rest(problem):
+        return None
+    x, u = model.vertical_state(model.initial_state(problem))
     p = stage_parameters(problem, 0, vertical=True)
-    u = np.zeros(model.nu)
-    if problem.model == "flat":
-        x[1] = math.pi / 2
-        up = None
-    else:
-        up = x[:3] / np.linalg.norm(x[:3])
-        u[1:4] = up
     no_aero = p.copy()
     no_aero[names(model.parameters).index("reference_area")] = 0.0
     xdot = np.asarray(model.f(t=0.0, x=x, u=u, p=no_aero)["xdot"]).ravel()  # gravity alone
-    g = -xdot[0] if up is None else -float(np.dot(xdot[3:6], up))
+    g = -model.up_component(xdot, x)
     u[0] = throttle
     thrust = float(model.f(t=0.0, x=x, u=u, p=p)["thrust"])
     return float(thrust / (x[-1] * g))
@@ -527,7 +453,7 @@ def _first_stage_turn(fl, g, stops, t_out):
     problem = fl.problem
     if g.program == "vertical" or _flight_path_angle(problem, fl.x) < 89.999:
         return None
-    kind = "vertical" if problem.model == "round" else "along"
+    kind = model_for(problem).rise_law
     if g.program == "pitch_table":
         rise_end = min(g.pitch_table[0][0], t_out)
         ended = fl.segment("vertical_rise", 0, kind, g.throttle, rise_end, True, stops)
@@ -600,10 +526,10 @@ def _control_law(problem, ph, res, method, t0):
     model = model_for(problem, ph.stage)
     U = np.vstack([res.controls[n] for n in names(model.controls)])
     kind = "controls"
-    if ph.steer and model.kind == "flat":
+    if model.flies_attitude(ph):
         kind = "attitude"
-        U = U.copy()
-        U[1] += np.interp(res.control_time, res.point_time, res.point_states["gamma"])
+        U = model.to_attitude(U, np.interp(res.control_time, res.point_time,
+                                           res.point_states["gamma"]))
     samples = CONTROL_SAMPLES * (getattr(method, "degree", 1))  # polynomials need more
     tau = np.unique(np.concatenate([
         np.linspace(0.0, 1.0, samples * (len(method.control_tau) - 1) + 1), method.breaks]))
@@ -612,51 +538,18 @@ def _control_law(problem, ph, res, method, t0):
     return kind, tuple(tau), np.concatenate([[t0, T], u_fine.ravel(order="F")])
 
 
-def interval_errors(solution):
-    """Per phase, the largest relative state error of each mesh interval: the collocated
-    state at the interval's end against CVODES started from the collocated state at its
-    start and flown with the solution's controls. Errors are relative to
-    ``1 + max |state|`` over the phase, component by component."""
-    problem = solution.problem
-    scale = state_scale(problem)
-    out = []
-    for ph, res, method in zip(solution.plan, solution.phases, solution.method, strict=True):
-        model = model_for(problem, ph.stage)
-        state_names = names(model.states)
-        X = np.vstack([res.states[n] for n in state_names])
-        t0, T = float(res.time[0]), float(res.time[-1] - res.time[0])
-        kind, tau, w = _control_law(problem, ph, res, method, t0)
-        integ = _integrators(model, kind, tau)
-        p = stage_parameters(problem, ph.stage, ph.vertical)
-        ref = 1.0 + np.max(np.abs(X), axis=1)
-        ends = np.searchsorted(method.state_tau, method.breaks)
-        errs = []
-        for j in range(method.count):
-            xa, xb = X[:, ends[j]], X[:, ends[j + 1]]
-            sol = integ.step(x0=xa / scale, p=np.concatenate(
-                [[t0 + method.breaks[j] * T, method.widths[j] * T], scale, p, w]))
-            x_int = np.asarray(sol["xf"]).ravel() * scale
-            errs.append(float(np.max(np.abs(x_int - xb) / ref)))
-        out.append(np.array(errs))
-    return tuple(out)
-
-
 def _rise_time_estimate(problem, x, g):
     """Three times the time to reach the pitch-over speed at the lift-off acceleration (s)."""
     s = problem.vehicle.stages[0]
     thrust = s.thrust_vac if s.thrust_sl is None else s.thrust_sl
     acc = g.throttle * thrust / x[-1] - problem.earth.g0
-    speed = x[0] if problem.model == "flat" else 0.0
+    speed = model_for(problem).air_speed(x)
     need = max(g.pitchover_speed - speed, 1e-3)
     return 3.0 * need / max(acc, 1e-2 * problem.earth.g0)
 
 
 def _flight_path_angle(problem, x):
-    if problem.model == "flat":
-        return math.degrees(x[1])
-    out = model_for(problem).f(t=0, x=x, u=[0, 0, 0, 1], p=stage_parameters(problem, 0))
-    speed = float(out["air_speed"])
-    return 90.0 if speed < 1e-2 else math.degrees(float(out["flight_path_angle"]))
+    return model_for(problem).flight_path_angle_deg(x)
 
 
 def _trajectory(fl, success, message, check=True):
@@ -669,7 +562,7 @@ def _trajectory(fl, success, message, check=True):
     series = {k: np.concatenate([c[1][k] for c in fl.chunks]) for k in keys}
     phase = np.concatenate([np.full(len(c[0]), i) for i, c in enumerate(fl.chunks)])
     problem = fl.problem
-    speed = series["V"] if problem.model == "flat" else series["speed"]
+    speed = series[model_for(problem).speed_series]
     v0_rel, rotation = budget_start(problem)
     loss = fl.loss
     budget = LossBudget(
@@ -715,4 +608,4 @@ def _kick_speed_change(fl, speed):
     """Inertial speed lost at instantaneous kicks (round model), counted as steering loss."""
     ends = np.cumsum([len(c[0]) for c in fl.chunks])
     jumps = [speed[e - 1] - speed[e] for e in ends[:-1]]
-    return float(np.sum(jumps)) if fl.problem.model == "round" else 0.0
+    return float(np.sum(jumps)) if model_for(fl.problem).kick_costs_speed else 0.0
