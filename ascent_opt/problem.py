@@ -8,8 +8,8 @@ import math
 import os
 import stat
 import tomllib
-from importlib import resources
 from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
+from importlib import resources
 from pathlib import Path
 
 from .atmosphere import Atmosphere
