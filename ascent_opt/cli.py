@@ -247,7 +247,9 @@ def _method(args, problem):
 
     if args.nodes is not None and args.nodes < 1:
         raise _BadInput(f"--nodes {args.nodes}: must be a positive integer")
-    kind = args.method or ("hs" if problem.model == "flat" else "lgr")
+    from .optimize import default_method
+
+    kind = args.method or default_method(problem).name
     if kind in ("hs", "hs-midpoint"):
         method = HermiteSimpson(args.nodes or 100, midpoint_controls=kind == "hs-midpoint")
     elif kind == "trapezoidal":

@@ -93,6 +93,13 @@ class Model:
     gravity_turn = True
     #: Whether an instantaneous kick changes the speed (then counted as steering loss).
     kick_costs_speed = False
+    #: Whether the altitude is no state, so the NLP needs it as a path constraint (>= 0).
+    ground_constraint = False
+    #: Whether coasts carry thrust-direction variables (the direction is a state of mind
+    #: the optimizer keeps continuous across them).
+    steers_in_coast = False
+    #: Whether smooth phases favour high-order collocation (the default transcription).
+    high_order = False
 
     def index(self, name):
         """Position of a state in ``x``."""
@@ -204,6 +211,24 @@ class FlatModel(Model):
         return {"altitude": float(x[2]), "speed": float(x[0]),
                 "flight_path_angle": math.degrees(float(x[1]))}
 
+    def target_conditions(self, problem, x, scale):
+        """The problem's targets as NLP conditions ``(name, expr, lo, hi, ref, unit)``."""
+        from .targets import flat_conditions
+
+        return flat_conditions(problem, self, x, scale)
+
+    def nlp_scale(self, problem, guess):
+        """State scales of the NLP: the guess's magnitudes (a Trajectory), floored by
+        physics and raised to the targets the guess may fall short of."""
+        phys = self.state_scale(problem)
+        x_all = np.vstack([guess[s.name] for s in self.states])
+        scale = np.maximum(np.max(np.abs(x_all), axis=1), 1e-2 * phys)
+        scale[self.index("gamma")] = 1.0
+        for name, value in (("h", problem.target.altitude), ("V", problem.target.speed)):
+            if value is not None:
+                scale[self.index(name)] = max(scale[self.index(name)], np.max(np.abs(value)))
+        return scale
+
     def air_speed(self, x):
         """Air-relative speed of a numeric state in calm air (m/s)."""
         return float(x[0])
@@ -242,6 +267,19 @@ class RoundModel(Model):
     rise_law = "vertical"
     gravity_turn = False
     kick_costs_speed = True
+    ground_constraint = True
+    steers_in_coast = True
+    high_order = True
+
+    def target_conditions(self, problem, x, scale):
+        """The problem's state and orbit targets as NLP conditions."""
+        from .targets import round_conditions
+
+        return round_conditions(problem, self, x, scale)
+
+    def nlp_scale(self, problem, guess):
+        """Canonical state scales: Earth radius, circular speed, lift-off mass."""
+        return self.state_scale(problem)
 
     def speed_altitude(self, x):
         """Inertial speed (m/s) and altitude (m) of a state, as expressions."""

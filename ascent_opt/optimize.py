@@ -39,7 +39,7 @@ from .problem import STEERING, Problem, parse_objective
 from .refine import refine_until_verified, solution_trajectory
 from .signals import names
 from .solution import PhaseResult, Solution, SolveError
-from .targets import final_conditions, speed_altitude
+from .targets import final_conditions
 from .transcription import HermiteSimpson, Radau, Trapezoidal
 from .validation import ProblemError
 from .verify import Verdict, failed, verify
@@ -134,11 +134,11 @@ def _guess_flight(problem, plan, steering):
     lo, hi = problem.pitchover_speed_bounds
     if any(p.ends_at_pitchover for p in plan):
         speed = min(max(speed, lo, problem.initial.speed + 1e-3), hi)
-    if problem.model == "round":
+    if not sim.model_for(problem).gravity_turn:  # the NLP has no rise: the guess has one
         speed = g.pitchover_speed
-        if problem.target.inclination is not None:  # fly the guess toward the target plane
-            az = launch_azimuth(problem.site.latitude, problem.target.inclination)
-            problem = problem.replace(site=replace(problem.site, azimuth=az))
+    if problem.target.inclination is not None:  # fly the guess toward the target plane
+        az = launch_azimuth(problem.site.latitude, problem.target.inclination)
+        problem = problem.replace(site=replace(problem.site, azimuth=az))
     return sim.simulate(problem, replace(g, program=program, pitchover_speed=speed))
 
 
@@ -171,44 +171,22 @@ def _window(traj, t0, t1):
     return ts[idx], idx
 
 
-def _state_bounds(problem, model, ph):
-    """Simple bounds of the states in a phase (SI)."""
-    nx = model.nx
-    lbx, ubx = np.full(nx, -np.inf), np.full(nx, np.inf)
-    im = model.index("m")
-    lbx[im] = ph.min_mass
-    ubx[im] = problem.vehicle.mass_at_ignition(ph.stage)
-    if model.kind == "flat":
-        lbx[model.index("V")] = 0.0
-        ig = model.index("gamma")
-        lbx[ig], ubx[ig] = -math.pi / 2, math.pi / 2
-        lbx[model.index("h")] = min(0.0, problem.initial.altitude)
-    return lbx, ubx
-
-
 def _controls(V, problem, model, ph, t_nodes, t_guess, u_guess):
-    """Control matrix of a phase: decision variables where free, constants otherwise."""
+    """Control matrix of a phase and its conditions ``[(name, expr)]``: decision variables
+    where free, constants otherwise; the steering rows are the model's."""
     n = len(t_nodes)
     lo, hi = ph.throttle
     eta0 = np.clip(np.interp(t_nodes, t_guess, u_guess["throttle"]), lo, hi)
     eta = V.add((1, n), lo, hi, eta0, 1.0) if hi > lo else ca.DM.ones(1, n) * lo
-    if model.kind == "flat":
-        if ph.steer:
-            amax = math.radians(problem.limits.max_angle_of_attack)
-            alpha = V.add((1, n), -amax, amax, 0.0, 1.0)
-        else:
-            alpha = ca.DM.zeros(1, n)
-        return ca.vertcat(eta, alpha)
-    d0 = np.vstack([np.interp(t_nodes, t_guess, u_guess[c]) for c in ("ux", "uy", "uz")])
-    d0 /= np.maximum(np.linalg.norm(d0, axis=0), 1e-12)
-    direction = V.add((3, n), -1.0, 1.0, d0, 1.0)
-    return ca.vertcat(eta, direction)
+    guess = {k: np.interp(t_nodes, t_guess, v) for k, v in u_guess.items()}
+    steering, conditions = model.steering_controls(V.add, problem, ph, n, guess)
+    return ca.vertcat(eta, steering), conditions
 
 
 def default_method(problem):
-    """Hermite-Simpson on 100 intervals for the flat model; Radau, 8 segments of degree 4
-    per phase, on the round Earth (smooth orbital phases favour high order)."""
-    return HermiteSimpson(100) if problem.model == "flat" else Radau(8, 4)
+    """Radau, 8 segments of degree 4 per phase, where the model's smooth phases favour
+    high order (the round Earth); else Hermite-Simpson on 100 intervals."""
+    return Radau(8, 4) if sim.model_for(problem).high_order else HermiteSimpson(100)
 
 
 def per_phase(method, n):
@@ -235,7 +213,6 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     plan = plan_phases(problem, steering)
     methods = per_phase(method, len(plan))
     model = sim.model_for(problem, 0)
-    flat = model.kind == "flat"
     nx = model.nx
     state_names = names(model.states)
     im = model.index("m")
@@ -262,15 +239,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
 
     traj, guesses, t_po = guess if guess is not None else _guess(problem, plan, steering)
     phys = sim.state_scale(problem)
-    if flat:  # from the guess, floored by physics
-        x_all = np.vstack([traj[n] for n in state_names])
-        scale = np.maximum(np.max(np.abs(x_all), axis=1), 1e-2 * phys)
-        scale[model.index("gamma")] = 1.0
-        for name, value in (("h", problem.target.altitude), ("V", problem.target.speed)):
-            if value is not None:  # the guess may fall short of the target
-                scale[model.index(name)] = max(scale[model.index(name)], np.max(np.abs(value)))
-    else:  # canonical: Earth radius, circular speed, lift-off mass
-        scale = phys
+    scale = model.nlp_scale(problem, traj)
     t_total_guess = max(traj.time[-1], 1e-9)
 
     # static parameters (flat model): pitch-over speed and kick
@@ -307,22 +276,22 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         tau_x, tau_u = method.state_tau, method.control_tau
         t_guess = tr_t[0] + tau_x * (tr_t[-1] - tr_t[0])
         xg = np.vstack([np.interp(t_guess, tr_t, traj[n][idx]) for n in state_names])
-        lbx, ubx = _state_bounds(problem, model, ph)
-        held = points.held_states(problem, model, ph, x_init)
+        lbx, ubx = model.state_bounds(problem, ph)
+        held = model.held_states(problem, ph, x_init)
         free = [j for j in range(nx) if j not in held]
         X_free = V.add((len(free), len(tau_x)), lbx[free, None], ubx[free, None],
                        np.clip(xg[free], lbx[free, None], ubx[free, None]), scale[free, None])
         X = points.embed(X_free, free, held, nx)
-        U = _controls(V, problem, model, ph, tr_t[0] + tau_u * (tr_t[-1] - tr_t[0]), tr_t,
-                      {n: traj[n][idx] for n in names(model.controls)})
-        if not flat and ph.steer:  # a unit thrust direction at every control node
-            C.add(f"thrust direction norm ({ph.name})", ca.sum1(U[1:4, :] ** 2) - 1, 0.0, 0.0)
+        U, conditions = _controls(V, problem, model, ph, tr_t[0] + tau_u * (tr_t[-1] - tr_t[0]),
+                                  tr_t, {n: traj[n][idx] for n in names(model.controls)})
+        for name, expr in conditions:
+            C.add(f"{name} ({ph.name})", expr, 0.0, 0.0)
         t0_phase = t_start
 
         point = points.point_function(mdl, tuple(p), needed, tuple(sorted(held.items())))
 
         def evaluate(xs, us, _fn=point):
-            res = points.columnwise(_fn, [xs, points.unit_directions(us, flat)])
+            res = points.columnwise(_fn, [xs, model.unit_controls(us)])
             return dict(zip(_fn.name_out(), res, strict=True))
 
         disc = method.discretize(X_free, U, T, evaluate)
@@ -335,7 +304,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
             value = pl.value(lim)
             limit(pl.label, disc.rates[pl.output] / value, -1.0 if pl.two_sided else -np.inf,
                   1.0, scale=value / pl.per_unit, times=t_pts, unit=pl.unit)
-        if not flat:
+        if model.ground_constraint:
             C.add("altitude below the surface", disc.rates["altitude"] / phys[0], 0.0, np.inf,
                   scale=phys[0], times=t_pts, unit="m")
         if set(LOSS_RATES) <= set(needed):
@@ -371,7 +340,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     x_end = prev_end
     for name, expr, lo, hi, ref, unit in final_conditions(problem, model, x_end, scale):
         limit(name, expr / ref, lo / ref, hi / ref, scale=ref, unit=unit)
-    end_speed, end_altitude = speed_altitude(problem, model, x_end)
+    end_speed, end_altitude = model.speed_altitude(x_end)
 
     losses = quad_terms["gravity_loss_rate"] + quad_terms["drag_loss_rate"] + \
         quad_terms["steering_loss_rate"]
@@ -382,11 +351,11 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
                  steering_loss=quad_terms["steering_loss_rate"])
     if objective is None:
         sense, qty = parse_objective(problem.objective)
-        v_ref = phys[0] if flat else phys[3]
+        v_ref = math.sqrt(problem.earth.mu / problem.earth.radius)  # circular speed
         quantity, qscale = {
             "final_mass": (x_end[im], problem.vehicle.liftoff_mass),
             "final_speed": (end_speed, v_ref),
-            "final_altitude": (end_altitude, phys[2] if flat else 0.1 * phys[0]),
+            "final_altitude": (end_altitude, 0.1 * problem.earth.radius),
             "final_time": (dur_total, t_total_guess),
             "total_loss": (losses, v_ref),
         }[qty]
@@ -489,7 +458,8 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
         raise ProblemError(f"mesh_tolerance = {mesh_tolerance!r}: must be a positive number")
     budget = problem.verification.max_refinements if max_refinements is None else max_refinements
     kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "progress": progress}
-    can_continue = steering == "free" and warm_start is None and problem.model == "flat"
+    can_continue = (steering == "free" and warm_start is None
+                    and sim.model_for(problem).gravity_turn)
     if can_continue and continuation == "always":
         warm_start = solve(problem, method, "gravity_turn", continuation="never", refine=False,
                            **kw)
@@ -782,7 +752,7 @@ def _solution(problem, method, steering, plan, built, res, status, converged, it
             {n: val[f"PX{i}"][j] for j, n in enumerate(state_names)}, outputs, costates, ham))
     v0_rel, rotation = sim.budget_start(problem)
     x_end = np.array([phases[-1].states[n][-1] for n in state_names])
-    v_end = float(speed_altitude(problem, model, ca.DM(x_end))[0])
+    v_end = float(model.speed_altitude(ca.DM(x_end))[0])
     losses = LossBudget(q["ideal_rate"], q["gravity_loss_rate"], q["drag_loss_rate"],
                         q["steering_loss_rate"], rotation, v_end - v0_rel)
     has_rise = any(p.ends_at_pitchover for p in plan)

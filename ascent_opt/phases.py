@@ -3,6 +3,7 @@
 from dataclasses import dataclass
 
 from .problem import Problem
+from .simulate import model_for
 from .validation import ProblemError
 
 
@@ -34,11 +35,12 @@ def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
     steering = steering or problem.steering
     veh = problem.vehicle
     ini = problem.initial
-    if problem.model == "round" and steering != "free":
+    model = model_for(problem)
+    if not model.gravity_turn and steering != "free":
         raise ProblemError(
             f"steering = {steering!r}: on the round Earth the optimizer chooses the thrust "
             "direction at every node; use steering = 'free'")
-    vertical_start = problem.model == "flat" and ini.flight_path_angle >= 90.0 - 1e-9
+    vertical_start = model.gravity_turn and ini.flight_path_angle >= 90.0 - 1e-9
     phases = []
     if steering != "vertical" and vertical_start and (steering == "gravity_turn" or ini.speed == 0):
         phases.append(PhasePlan("vertical_rise", 0, vertical=True,
@@ -58,7 +60,7 @@ def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
             drop_after=veh.dropped_after(k)))
         if not last and stage.coast_after > 0:
             phases.append(PhasePlan(f"coast_{stage.name}", k + 1, vertical=steering == "vertical",
-                                    steer=problem.model == "round",
+                                    steer=model.steers_in_coast,
                                     throttle=(0.0, 0.0), coast=True, duration=stage.coast_after,
                                     min_mass=0.0))
     return tuple(phases)

@@ -63,19 +63,6 @@ def columnwise(fn, args):
     return [ca.vertcat(*rows) for rows in outs]
 
 
-def held_states(problem, model, ph, x_init):
-    """States a phase holds at their initial values, ``{index: value}``: in a vertical
-    phase of the flat model the flight-path angle (and, flying straight up, the range).
-    They are constants of the phase, not decision variables."""
-    if model.kind != "flat" or not ph.vertical:
-        return {}
-    ig, ir = model.index("gamma"), model.index("range")
-    held = {ig: float(x_init[ig])}
-    if problem.initial.flight_path_angle == 90.0:
-        held[ir] = float(x_init[ir])
-    return held
-
-
 def embed(X, free, held, nx):
     """The full state matrix from the rows ``free`` of ``X`` and the ``held`` constants."""
     if not held:
@@ -90,26 +77,12 @@ def embed(X, free, held, nx):
     return ca.vertcat(*rows)
 
 
-#: Regularization of the thrust-direction norm (finite, smooth derivatives at 0).
-DIRECTION_EPS = 1e-6
-
-
-def unit_directions(us, flat):
-    """Controls at the points with the round model's thrust direction renormalized
-    (Hermite-Simpson midpoints average two unit vectors); the norm is
-    ``sqrt(|u|^2 + eps^2)``, so a zero iterate stays finite."""
-    if flat:
-        return us
-    norm = ca.sqrt(ca.sum1(us[1:4, :] ** 2) + DIRECTION_EPS**2)
-    return ca.vertcat(us[0, :], us[1:4, :] / ca.repmat(norm, 3, 1))
-
-
 def nlp_outputs(problem, plan, objective):
     """Names of the model outputs the NLP needs at its points: the path limits in force
     and, for objectives that integrate them, the loss rates."""
     out = [pl.output for pl in active(problem.limits)
            if pl.nlp_row and (not pl.steered_only or any(ph.steer for ph in plan))]
-    if problem.model == "round":
+    if sim.model_for(problem).ground_constraint:
         out.append("altitude")
     if objective is not None or parse_objective(problem.objective)[1] == "total_loss":
         out.extend(LOSS_RATES)
@@ -121,7 +94,7 @@ def point_outputs(problem, ph, X, U):
     mdl = sim.model_for(problem, ph.stage)
     p = sim.stage_parameters(problem, ph.stage, ph.vertical)
     n = X.shape[1]
-    U = np.asarray(unit_directions(ca.DM(U), problem.model == "flat"))
+    U = np.asarray(mdl.unit_controls(ca.DM(U)))
     res = mdl.f.map(n).call([np.zeros((1, n)), X, U, np.tile(p[:, None], (1, n))])
     return {k: np.asarray(v).ravel() if k != "xdot" else np.asarray(v)
             for k, v in zip(mdl.f.name_out(), res, strict=True)}

@@ -9,32 +9,39 @@ import numpy as np
 from . import orbit
 
 
-def speed_altitude(problem, model, x):
-    """Speed (inertial on the round Earth) and altitude of a state, as expressions."""
-    if model.kind == "flat":
-        return x[model.index("V")], x[model.index("h")]
-    return ca.sqrt(ca.sumsqr(x[3:6])), ca.sqrt(ca.sumsqr(x[0:3])) - problem.earth.radius
-
-
 def final_conditions(problem, model, x, scale):
-    """Target conditions as ``(name, expr, lower, upper, reference, unit)``, SI units."""
-    tg = problem.target
-    out = []
+    """Target conditions as ``(name, expr, lower, upper, reference, unit)``, SI units (the
+    model's :meth:`target_conditions`)."""
+    return model.target_conditions(problem, x, scale)
 
+
+def _adder(out):
     def add(field_name, expr, value, ref, unit, to_si=1.0):
         if value is None:
             return
         lo, hi = (value, value) if np.isscalar(value) else value
         out.append((f"final {field_name.replace('_', ' ')} misses target.{field_name}", expr,
                     lo * to_si, hi * to_si, ref, unit))
+    return add
 
-    speed, altitude = speed_altitude(problem, model, x)
-    if model.kind == "flat":
-        add("altitude", altitude, tg.altitude, scale[model.index("h")], "m")
-        add("speed", speed, tg.speed, scale[model.index("V")], "m/s")
-        add("flight_path_angle", x[model.index("gamma")], tg.flight_path_angle, 1.0, "rad",
-            math.pi / 180)
-        return out
+
+def flat_conditions(problem, model, x, scale):
+    """State targets of the flat model: altitude, speed, flight-path angle."""
+    tg, out = problem.target, []
+    add = _adder(out)
+    speed, altitude = model.speed_altitude(x)
+    add("altitude", altitude, tg.altitude, scale[model.index("h")], "m")
+    add("speed", speed, tg.speed, scale[model.index("V")], "m/s")
+    add("flight_path_angle", x[model.index("gamma")], tg.flight_path_angle, 1.0, "rad",
+        math.pi / 180)
+    return out
+
+
+def round_conditions(problem, model, x, scale):
+    """State and orbit targets on the round Earth, from (r, v) inertial."""
+    tg, out = problem.target, []
+    add = _adder(out)
+    speed, altitude = model.speed_altitude(x)
     mu, R = problem.earth.mu, problem.earth.radius
     vc = math.sqrt(mu / R)
     r, v = x[0:3], x[3:6]

@@ -19,14 +19,11 @@ or circular speed, where the value itself is near zero; absolute for eccentricit
 import math
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
-from . import orbit
 from .pathlimits import active
 from .problem import parse_objective
 from .simulate import model_for
-from .targets import speed_altitude
 
 OUTCOMES = ("verified", "inaccurate", "failed", "unverified")
 
@@ -117,25 +114,10 @@ def path_limit_checks(problem, flight, allowed):
 
 
 def final_quantities(problem, x):
-    """Target quantities of a final state ``x`` (SI): altitude, speed and flight-path
-    angle (deg; inertial on the round Earth) and, on the round Earth, the orbit."""
-    model = model_for(problem)
-    speed, altitude = (float(v) for v in speed_altitude(problem, model, ca.DM(x)))
-    if model.kind == "flat":
-        return {"altitude": altitude, "speed": speed,
-                "flight_path_angle": math.degrees(float(x[model.index("gamma")]))}
-    r, v = np.asarray(x[0:3], float), np.asarray(x[3:6], float)
-    mu, R = problem.earth.mu, problem.earth.radius
-    el = orbit.elements_from_state(r, v, mu)
-    a, e = el["a"], el["e"]
-    return {
-        "altitude": altitude, "speed": speed,
-        "flight_path_angle": math.degrees(math.asin(np.dot(r, v) / (np.linalg.norm(r) * speed))),
-        "inclination": math.degrees(el["i"]),
-        "perigee_altitude": a * (1 - e) - R, "apogee_altitude": a * (1 + e) - R,
-        "semi_major_axis": a, "eccentricity": e,
-        "raan": math.degrees(el["raan"]), "argument_of_perigee": math.degrees(el["argp"]),
-    }
+    """Target quantities of a final state ``x`` (SI, angles in deg): the model's
+    :meth:`final_quantities` (altitude, speed, flight-path angle; the orbit on the round
+    Earth)."""
+    return model_for(problem).final_quantities(x)
 
 
 #: Target fields by kind: angles (deg, absolute), eccentricity (absolute), lengths, speeds.

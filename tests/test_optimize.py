@@ -684,10 +684,10 @@ def test_thrust_direction_renormalization_is_finite_at_zero():
     """The round model's thrust direction is renormalized at the points; a zero iterate
     gives a finite value and finite derivatives (no raw sqrt of zero), and a unit vector
     comes back unchanged to 1e-12."""
-    from ascent_opt import points
+    from ascent_opt.simulate import model_for
 
     u = ca.MX.sym("u", 4, 2)
-    out = points.unit_directions(u, flat=False)
+    out = model_for(load_problem("delta3")).unit_controls(u)
     f = ca.Function("f", [u], [out, ca.jacobian(out, u)])
     value, jac = (np.asarray(a) for a in f(np.zeros((4, 2))))
     assert np.all(np.isfinite(value)) and np.all(np.isfinite(jac))
