@@ -608,6 +608,12 @@ def round_model(earth=None, atmosphere=None, drag_coefficient=0.0):
                  air_velocity)
 
 
+#: The models by the name a problem gives (``Problem.model``), built with defaults.
+def default_model(kind):
+    """The model called ``kind`` with default Earth and atmosphere (for its signal tables)."""
+    return {"flat": flat_model, "round": round_model}[kind]()
+
+
 def _make(cls, earth, states, controls, params, t, x, u, p, xdot, out, extra=(),
           air_velocity=None):
     kind = "flat" if cls is FlatModel else "round"

@@ -50,7 +50,7 @@ def series_signals(kind="flat"):
     """``{name: Signal}`` of every series a ``kind`` (flat / round) Trajectory holds:
     the model's controls, states and outputs (outputs win: ``alpha`` is the angle of
     attack) and the cumulative loss integrals."""
-    model = dynamics.flat_model() if kind == "flat" else dynamics.round_model()
+    model = dynamics.default_model(kind)
     table = {}
     for s in (*model.controls, *model.states, *model.outputs, *_LOSS_SIGNALS):
         table[s.name] = s
