@@ -12,6 +12,15 @@ Two point-mass models, both ``f(t, x, u, p) -> (xdot, outputs...)``:
   ``1/V`` is regularized as ``V / (V^2 + eps^2)`` (eps = 1e-3 m/s) so the
   right-hand side is finite at lift-off; a vertical rise sets the parameter
   ``vertical = 1``, which holds gamma (gamma' = 0) until pitch-over.
+* ``cartesian``: the same flat-earth vertical plane in Cartesian states
+  (x, y, vx, vy, m), thrust at the angle theta from the horizontal::
+
+      vx' = (T cos(theta) + A_x) / m,   vy' = (T sin(theta) + A_y) / m - g
+      x' = vx,   y' = vy,   m' = -eta T_vac / (Isp g0)
+
+  with A the aerodynamic force (drag against, lift normal to the air-relative
+  velocity). Nothing divides by the speed, so a flight may start at rest with any
+  thrust direction: no vertical rise is needed.
 * ``round``: point mass about a round, rotating Earth in Earth-centred inertial
   axes, states (r, v, m), thrust direction a unit vector in inertial axes;
   the atmosphere rotates with the Earth, inverse-square gravity (+ optional J2).
@@ -209,7 +218,8 @@ class FlatModel(Model):
     def final_quantities(self, x):
         """Target quantities of a numeric final state (SI, angles in deg)."""
         return {"altitude": float(x[2]), "speed": float(x[0]),
-                "flight_path_angle": math.degrees(float(x[1]))}
+                "flight_path_angle": math.degrees(float(x[1])),
+                "vx": float(x[0] * math.cos(x[1])), "vy": float(x[0] * math.sin(x[1]))}
 
     def target_conditions(self, problem, x, scale):
         """The problem's targets as NLP conditions ``(name, expr, lo, hi, ref, unit)``."""
@@ -410,6 +420,133 @@ class RoundModel(Model):
         }
 
 
+@dataclass(frozen=True)
+class CartesianModel(Model):
+    """The flat-earth vertical plane in Cartesian states (x, y, vx, vy, m): non-singular at
+    rest, so free steering may start from the pad in any direction."""
+
+    speed_series = "speed"
+    rise_law = "vertical"
+    gravity_turn = False
+
+    def speed_altitude(self, x):
+        """Speed (m/s, regularized: finite derivatives at rest) and altitude (m)."""
+        return (x[2] ** 2 + x[3] ** 2 + SPEED_EPS**2) ** 0.5, x[1]
+
+    def flight_path_angle_deg(self, x):
+        """Flight-path angle of a numeric state (deg; 90 at rest)."""
+        v_air = np.asarray(self.air_velocity(x)).ravel()
+        return 90.0 if np.hypot(*v_air) < 1e-2 else math.degrees(math.atan2(v_air[1],
+                                                                               v_air[0]))
+
+    def initial_state(self, problem):
+        """The problem's ``initial`` section: speed and flight-path angle to (vx, vy)."""
+        ini = problem.initial
+        gam = math.radians(ini.flight_path_angle)
+        return np.array([ini.range, ini.altitude, ini.speed * math.cos(gam),
+                         ini.speed * math.sin(gam), problem.vehicle.liftoff_mass])
+
+    def state_scale(self, problem):
+        """Reference magnitudes (SI): R/10 for lengths, circular speed, lift-off mass."""
+        r = self.earth.radius
+        v = math.sqrt(self.earth.mu / r)
+        return np.array([0.1 * r, 0.1 * r, v, v, problem.vehicle.liftoff_mass])
+
+    def budget_start(self, problem):
+        return float(problem.initial.speed), 0.0
+
+    def pitch_over(self, problem, x, angle_deg):
+        """State after the kick: the velocity turned ``angle_deg`` from vertical."""
+        x = np.array(x, dtype=float)
+        speed, gam = math.hypot(x[2], x[3]), math.radians(90.0 - angle_deg)
+        x[2], x[3] = speed * math.cos(gam), speed * math.sin(gam)
+        return x
+
+    def starts_at_rest(self, problem):
+        return problem.initial.speed == 0 and problem.initial.altitude <= 0
+
+    def vertical_state(self, x):
+        u = np.zeros(self.nu)
+        u[1] = math.pi / 2
+        return np.array(x, dtype=float), u
+
+    def up_component(self, xdot, x):
+        return float(xdot[3])
+
+    def held_states(self, problem, phase, x_init):
+        return {}
+
+    def state_bounds(self, problem, phase):
+        lbx, ubx = _mass_bounds(self, problem, phase)
+        lbx[1] = min(0.0, problem.initial.altitude)
+        return lbx, ubx
+
+    def unit_controls(self, us):
+        return us
+
+    def steering_controls(self, add, problem, phase, n, guess):
+        """The thrust angle theta from the horizontal at every node where it steers,
+        in [-180, 180] deg, started from the guess; else horizontal."""
+        if not phase.steer:
+            return ca.DM.zeros(1, n), []
+        return add((1, n), -math.pi, math.pi, np.asarray(guess["theta"]), 1.0), []
+
+    def flies_attitude(self, phase):
+        return False
+
+    def air_speed(self, x):
+        return float(np.hypot(*np.asarray(self.air_velocity(x)).ravel()))
+
+    def steering_law(self, kind, t, x, w, table):
+        """Controls u(t, x) of a steering law (SX): ``vertical`` theta = 90 deg, ``along``
+        thrust along the air-relative velocity, ``pitch_rate`` theta = w1 - w2 (t - w3),
+        ``pitch_table`` theta from ``table`` rows (t s, theta deg), ``linear_tangent``
+        tan(theta) = w1 + w2 t, ``controls`` / ``attitude`` node values
+        (:func:`node_controls`). w[0] is the throttle."""
+        if kind in ("controls", "attitude"):
+            return node_controls(self, t, w, table)
+        if kind == "vertical":
+            theta = math.pi / 2
+        elif kind == "along":
+            v_air = self.air_velocity(x)
+            theta = ca.atan2(v_air[1], v_air[0] + SPEED_EPS)
+        elif kind == "pitch_rate":
+            theta = w[1] - w[2] * (t - w[3])
+        elif kind == "linear_tangent":
+            theta = ca.atan(w[1] + w[2] * t)
+        else:
+            times, pitch = zip(*table, strict=True)
+            theta = ca.interpolant("pitch", "linear", [list(times)], list(np.radians(pitch)))(t)
+        return ca.vertcat(w[0], theta)
+
+    def final_quantities(self, x):
+        """Target quantities of a numeric final state (SI, angles in deg)."""
+        speed = float(np.hypot(x[2], x[3]))
+        return {"altitude": float(x[1]), "speed": speed, "vx": float(x[2]),
+                "vy": float(x[3]),
+                "flight_path_angle": math.degrees(math.atan2(float(x[3]), float(x[2])))}
+
+    def target_conditions(self, problem, x, scale):
+        from .targets import cartesian_conditions
+
+        return cartesian_conditions(problem, self, x, scale)
+
+    def nlp_scale(self, problem, guess):
+        """The guess's magnitudes, floored by physics and raised to the targets."""
+        phys = self.state_scale(problem)
+        x_all = np.vstack([guess[s.name] for s in self.states])
+        scale = np.maximum(np.max(np.abs(x_all), axis=1), 1e-2 * phys)
+        tg = problem.target
+        for name, value in (("y", tg.altitude), ("vx", tg.vx), ("vy", tg.vy)):
+            if value is not None:
+                scale[self.index(name)] = max(scale[self.index(name)], np.max(np.abs(value)))
+        if tg.speed is not None:
+            for name in ("vx", "vy"):
+                scale[self.index(name)] = max(scale[self.index(name)],
+                                              np.max(np.abs(tg.speed)))
+        return scale
+
+
 #: Regularization of the thrust-direction norm (finite, smooth derivatives at 0).
 DIRECTION_EPS = 1e-6
 
@@ -524,6 +661,80 @@ def flat_model(earth=None, atmosphere=None, drag_coefficient=0.0, gravity_model=
 
 
 @lru_cache(maxsize=32)
+def cartesian_model(earth=None, atmosphere=None, drag_coefficient=0.0,
+                    gravity_model="constant", azimuth=90.0):
+    """Flat-earth vertical plane in Cartesian states (see module docstring); gravity and
+    wind as for :func:`flat_model`."""
+    earth, atmosphere = earth or Earth(), atmosphere or Atmosphere()
+    states = table(
+        ("x", "m", "downrange distance"),
+        ("y", "m", "altitude"),
+        ("vx", "m/s", "horizontal velocity"),
+        ("vy", "m/s", "vertical velocity"),
+        ("m", "kg", "mass"),
+    )
+    controls = table(("throttle", "-", "throttle"),
+                     ("theta", "rad", "thrust angle from the horizontal"))
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", len(states))
+    u = ca.SX.sym("u", len(controls))
+    p = ca.SX.sym("p", len(PARAMETERS))
+    _, h, vx, vy, m = ca.vertsplit(x)
+    eta, theta = u[0], u[1]
+    pn = _named_params(p)
+    cd_model = aero.drag_coefficient_model(drag_coefficient)
+    w_h = 0.0
+    if atmosphere.wind:
+        east, north = atmosphere.wind_east_north(h)
+        az = math.radians(azimuth)
+        w_h = east * math.sin(az) + north * math.cos(az)
+    ax_air, ay_air = vx - w_h, vy
+    V_air = ca.sqrt(ax_air**2 + ay_air**2 + SPEED_EPS**2)
+    ex, ey = ax_air / V_air, ay_air / V_air  # unit air velocity (0 at rest)
+    rho, q, mach, D = _drag_aero(atmosphere, cd_model, h, V_air, pn)
+    dx, dy = ca.cos(theta), ca.sin(theta)
+    sin_a, cos_a = ex * dy - ey * dx, ex * dx + ey * dy  # angle of attack to the air flow
+    L = aero.normal_force(q, pn["lift_curve_slope"], pn["reference_area"], sin_a)
+    T = propulsion.thrust(eta, pn["thrust_vac"], pn["exit_area"], atmosphere.pressure(h))
+    if gravity_model == "constant":
+        g = earth.g0
+    else:
+        g = gravity.inverse_square_magnitude(earth.radius + h, earth.mu)
+    Ax, Ay = -D * ex - L * ey, -D * ey + L * ex  # drag against, lift normal to the air flow
+    Fx, Fy = T * dx + Ax, T * dy + Ay
+    xdot = ca.vertcat(vx, vy, Fx / m, Fy / m - g, -eta * pn["mass_flow"])
+    V = ca.sqrt(vx**2 + vy**2 + SPEED_EPS**2)
+    evx, evy = vx / V, vy / V  # unit velocity (0 at rest): the speed budget's direction
+    w = m * earth.g0
+    alpha = ca.atan2(sin_a, cos_a + 1e-12)
+    out = {
+        "altitude": h,
+        "air_speed": V_air,
+        "flight_path_angle": ca.atan2(vy, vx + 1e-12),
+        "alpha": alpha,
+        "density": rho,
+        "dynamic_pressure": q,
+        "mach": mach,
+        "drag": D,
+        "lift": L,
+        "thrust": T,
+        "load_factor_axial": (Fx * dx + Fy * dy) / w,
+        "load_factor": ca.sqrt(Fx**2 + Fy**2 + (1e-9 * w) ** 2) / w,
+        "q_alpha": q * alpha,
+        "ideal_rate": T / m,
+        "gravity_loss_rate": g * evy,
+        "drag_loss_rate": -(Ax * evx + Ay * evy) / m,
+        "steering_loss_rate": T * (1 - (dx * evx + dy * evy)) / m,
+        "speed": V,
+    }
+    extra = table(("speed", "m/s", "speed"))
+    air_velocity = ca.Function("air_velocity", [x], [ca.vertcat(ax_air, ay_air)], ["x"],
+                               ["v_air"])
+    return _make(CartesianModel, earth, states, controls, PARAMETERS, t, x, u, p, xdot, out,
+                 extra, air_velocity)
+
+
+@lru_cache(maxsize=32)
 def round_model(earth=None, atmosphere=None, drag_coefficient=0.0):
     """Round, rotating Earth, inertial axes (see module docstring).
 
@@ -611,12 +822,12 @@ def round_model(earth=None, atmosphere=None, drag_coefficient=0.0):
 #: The models by the name a problem gives (``Problem.model``), built with defaults.
 def default_model(kind):
     """The model called ``kind`` with default Earth and atmosphere (for its signal tables)."""
-    return {"flat": flat_model, "round": round_model}[kind]()
+    return {"flat": flat_model, "cartesian": cartesian_model, "round": round_model}[kind]()
 
 
 def _make(cls, earth, states, controls, params, t, x, u, p, xdot, out, extra=(),
           air_velocity=None):
-    kind = "flat" if cls is FlatModel else "round"
+    kind = {FlatModel: "flat", CartesianModel: "cartesian", RoundModel: "round"}[cls]
     outputs = COMMON_OUTPUTS + tuple(extra)
     # shared subexpressions (density, pressure and speed of sound all evaluate the
     # atmosphere at the same h) computed once: fewer operations for every caller,

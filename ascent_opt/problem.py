@@ -32,6 +32,7 @@ from .vehicle import Stage, Vehicle
 #: The bundled problem files: package data, installed with the package (also from a wheel).
 PROBLEMS_DIR = Path(str(resources.files("ascent_opt").joinpath("problems")))
 
+MODELS = ("flat", "cartesian", "round")
 PROGRAMS = ("gravity_turn", "pitch_rate", "pitch_table", "vertical")
 STEERING = ("gravity_turn", "free", "vertical")
 QUANTITIES = ("final_mass", "final_speed", "final_altitude", "final_time", "total_loss")
@@ -187,7 +188,9 @@ class Target:
     """Final conditions; ``None`` leaves a quantity free.
 
     ``altitude``, ``speed`` (inertial on the round Earth) and ``flight_path_angle``
-    take a number (fixed) or ``[lower, upper]``. Orbit targets (round model): the
+    take a number (fixed) or ``[lower, upper]``; so do the velocity components ``vx``
+    (horizontal, downrange) and ``vy`` (vertical) on the flat models. Orbit targets (round
+    model): the
     ``inclination``; ``perigee_altitude`` with ``apogee_altitude``; or
     ``semi_major_axis`` with ``eccentricity``, and optionally ``raan`` and
     ``argument_of_perigee`` (then the orbit is fixed, true anomaly free).
@@ -196,6 +199,8 @@ class Target:
     altitude: float | tuple | None = None  # m
     speed: float | tuple | None = None  # m/s
     flight_path_angle: float | tuple | None = None  # deg
+    vx: float | tuple | None = None  # m/s, flat models
+    vy: float | tuple | None = None  # m/s, flat models
     inclination: float | None = None  # deg
     perigee_altitude: float | None = None  # m
     apogee_altitude: float | None = None  # m
@@ -212,7 +217,8 @@ class Target:
     def __post_init__(self):
         self._check_orbit()
         for name, check, unit in (("altitude", finite, "m"), ("speed", non_negative, "m/s"),
-                                  ("flight_path_angle", _angle, "deg")):
+                                  ("flight_path_angle", _angle, "deg"), ("vx", finite, "m/s"),
+                                  ("vy", finite, "m/s")):
             value = getattr(self, name)
             if value is None:
                 continue
@@ -280,7 +286,10 @@ class Problem:
     ----------
     vehicle : Vehicle
     model : str
-        ``flat`` (vertical plane, flat earth) or ``round`` (rotating Earth, 3-D).
+        ``flat`` (vertical plane, flat earth, states V, gamma, h, range, m),
+        ``cartesian`` (the same plane in states x, y, vx, vy, m: non-singular at rest,
+        so free steering starts from the pad with no vertical rise) or ``round``
+        (rotating Earth, 3-D).
     flat_gravity : str
         Flat model only: ``constant`` (g0) or ``inverse_square`` (mu / (R + h)^2).
     stop_altitude : float or None
@@ -322,7 +331,7 @@ class Problem:
                     f"{cls.__name__}(...) (a [{name}] table in a problem file)")
         for name in ("name", "description", "model", "flat_gravity", "steering", "objective"):
             text(name, getattr(self, name))
-        one_of("model", self.model, ("flat", "round"))
+        one_of("model", self.model, MODELS)
         one_of("flat_gravity", self.flat_gravity, ("constant", "inverse_square"))
         one_of("steering", self.steering, STEERING)
         parse_objective(self.objective)
@@ -345,8 +354,8 @@ class Problem:
 
     def _check_start(self):
         """The stop altitude lies above the start (the flat model's initial altitude, the pad)."""
-        start, where = ((self.initial.altitude, "initial.altitude") if self.model == "flat"
-                        else (self.site.altitude, "site.altitude"))
+        start, where = ((self.site.altitude, "site.altitude") if self.model == "round"
+                        else (self.initial.altitude, "initial.altitude"))
         if self.stop_altitude is not None:
             stop = finite("stop_altitude", self.stop_altitude, "m")
             if stop <= start:
@@ -380,6 +389,9 @@ class Problem:
         tg = self.target
         if tg.orbit and self.model != "round":
             raise ProblemError("target: orbit conditions need model = 'round'")
+        if (tg.vx is not None or tg.vy is not None) and self.model == "round":
+            raise ProblemError("target: vx and vy are the flat models' velocity components; "
+                               "on the round Earth give speed and flight_path_angle")
         if tg.semi_major_axis is not None:
             rp = tg.semi_major_axis * (1 - tg.eccentricity)
             if rp < self.earth.radius:

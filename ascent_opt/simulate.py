@@ -42,6 +42,9 @@ MODELS = {
     "flat": lambda problem, cd: dynamics.flat_model(
         problem.earth, problem.atmosphere, cd, problem.flat_gravity,
         problem.site.azimuth if problem.atmosphere.wind else 90.0),
+    "cartesian": lambda problem, cd: dynamics.cartesian_model(
+        problem.earth, problem.atmosphere, cd, problem.flat_gravity,
+        problem.site.azimuth if problem.atmosphere.wind else 90.0),
     "round": lambda problem, cd: dynamics.round_model(problem.earth, problem.atmosphere, cd),
 }
 

@@ -34,6 +34,29 @@ def flat_conditions(problem, model, x, scale):
     add("speed", speed, tg.speed, scale[model.index("V")], "m/s")
     add("flight_path_angle", x[model.index("gamma")], tg.flight_path_angle, 1.0, "rad",
         math.pi / 180)
+    V, gam = x[model.index("V")], x[model.index("gamma")]
+    add("vx", V * ca.cos(gam), tg.vx, scale[model.index("V")], "m/s")
+    add("vy", V * ca.sin(gam), tg.vy, scale[model.index("V")], "m/s")
+    return out
+
+
+def cartesian_conditions(problem, model, x, scale):
+    """State targets of the Cartesian flat model: altitude, speed, flight-path angle (as
+    sin gamma = vy / V), vx, vy."""
+    tg, out = problem.target, []
+    add = _adder(out)
+    speed, altitude = model.speed_altitude(x)
+    vx, vy = x[model.index("vx")], x[model.index("vy")]
+    v_ref = max(scale[model.index("vx")], scale[model.index("vy")])
+    add("altitude", altitude, tg.altitude, scale[model.index("y")], "m")
+    add("speed", speed, tg.speed, v_ref, "m/s")
+    if tg.flight_path_angle is not None:
+        value = tg.flight_path_angle
+        lo, hi = (value, value) if np.isscalar(value) else value
+        out.append(("final flight path angle misses target.flight_path_angle", vy / speed,
+                    math.sin(math.radians(lo)), math.sin(math.radians(hi)), 1.0, "(sin)"))
+    add("vx", vx, tg.vx, v_ref, "m/s")
+    add("vy", vy, tg.vy, v_ref, "m/s")
     return out
 
 
