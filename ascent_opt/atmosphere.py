@@ -1,18 +1,26 @@
-"""Smooth atmosphere models: exponential (Stengel) and a C-infinity fit of the US Standard 1976.
+"""Smooth atmosphere models: exponential (Stengel) and a C-infinity fit of the US Standard 1976
+from 0 to 1000 km.
 
 Every model function is a pure expression of the geometric altitude ``h`` [m]: it accepts a
 Python float, a numpy array or a CasADi SX/MX/DM symbol, never branches on the value, is
 C-infinity, and returns finite values with finite first and second derivatives for any real
 ``h`` (checked from -1e9 m to +1e9 m), so the same expression serves the simulator and the NLP.
 The US76 fit is within 0.13 % (T, rho), 0.003 % (p) and 0.07 % (a) of the exact layered
-standard from 0 to 86 km; ``us76_density`` of an SX symbol costs 227 SX instructions.
+standard from 0 to 86 km. Above 86 km, where the standard's density and pressure follow from
+the species number densities and have no closed form, ln p and ln(rho T) are interpolating
+splines through Table I (`US76_TABLE_ABOVE_86_KM`: within 0.003 % at its 27 rows from 86 to
+1000 km, 0.1 % at the Table I rows between them) and T is the standard's kinetic temperature
+(within 0.01 K), joined onto the lower fit by a smooth blend at 86-90 km; above 1000 km
+ln rho and ln p continue linearly. ``us76_density`` of an SX symbol costs 690 SX instructions
+(227 for the 0-86 km fit alone).
 
 References
 ----------
 .. [1] R. F. Stengel, Aircraft Flight Dynamics (MAE 331) lecture notes, Princeton University:
    exponential atmosphere ``rho = rho_SL exp(-h / H)``, rho_SL = 1.225 kg/m^3, H = 9042 m.
 .. [2] *U.S. Standard Atmosphere, 1976*, NOAA-S/T 76-1562 / NASA-TM-X-74335, U.S. Government
-   Printing Office, Washington, D.C., 1976 (defining layers below 86 km, Table 4).
+   Printing Office, Washington, D.C., 1976 (defining layers below 86 km, Table 4; kinetic
+   temperature above 86 km, Part 1; Table I, geometric altitude, SI units).
 """
 
 import functools
@@ -22,7 +30,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .smooth import rounded_table, smooth_max
+from .smooth import hinge, rounded_table, smooth_clip, smooth_max, smooth_min
 from .validation import ProblemError, plain_numbers, positive, show, table_rows
 
 __all__ = [
@@ -53,7 +61,8 @@ _FLOOR_ALTITUDE = -30000.0  # geometric altitude below which h is smoothly clamp
 _FLOOR_WIDTH = 1.0  # width of that clamp (algebraic tail: 1e-5 m shift at h = 0) [m]
 _LOG_GUARD_TEMPERATURE = 100.0  # layer temperatures are floored here before log() [K]
 _LOG_GUARD_WIDTH = 1e-3  # only ever active where the layer weight is exactly 0 [K]
-_PRESSURE_FLOOR = 1e-300  # added to p so ln(p), ln(rho) stay finite at any altitude [Pa]
+_PRESSURE_FLOOR = 1e-300  # added to p so ln(p) stays finite at any altitude [Pa]
+_DENSITY_FLOOR = 1e-300  # added to rho so ln(rho) stays finite at any altitude [kg/m^3]
 
 _EXPONENT_CAP = 60.0  # cap on -h/H of the exponential model (h < -60 H) [-]
 _EXPONENT_CAP_WIDTH = 1e-7  # small enough that exp() is bit-exact for h > -10 H [-]
@@ -179,9 +188,173 @@ def _us76_state(h):
     return temperature, log_pressure
 
 
+# --- US76 above 86 km [2] -------------------------------------------------------------------
+#: Table I of [2] above 86 km (every row from 86 to 1000 km), as printed: geometric altitude
+#: [km], kinetic temperature [K], pressure [Pa], density [kg/m^3]. The upper fit passes
+#: through ln p and ln(rho T) of every row.
+US76_TABLE_ABOVE_86_KM = (
+    (86.0, 186.87, 3.7338e-1, 6.958e-6),
+    (90.0, 186.87, 1.8359e-1, 3.416e-6),
+    (95.0, 188.42, 7.5966e-2, 1.393e-6),
+    (100.0, 195.08, 3.2011e-2, 5.604e-7),
+    (105.0, 208.84, 1.4477e-2, 2.325e-7),
+    (110.0, 240.00, 7.1042e-3, 9.708e-8),
+    (115.0, 300.00, 4.0096e-3, 4.289e-8),
+    (120.0, 360.00, 2.5382e-3, 2.222e-8),
+    (130.0, 469.27, 1.2505e-3, 8.152e-9),
+    (140.0, 559.63, 7.2028e-4, 3.831e-9),
+    (150.0, 634.39, 4.5422e-4, 2.076e-9),
+    (160.0, 696.29, 3.0395e-4, 1.233e-9),
+    (170.0, 747.57, 2.1210e-4, 7.815e-10),
+    (180.0, 790.07, 1.5271e-4, 5.194e-10),
+    (190.0, 825.31, 1.1266e-4, 3.581e-10),
+    (200.0, 854.56, 8.4736e-5, 2.541e-10),
+    (250.0, 941.33, 2.4767e-5, 6.073e-11),
+    (300.0, 976.01, 8.7704e-6, 1.916e-11),
+    (350.0, 990.06, 3.4498e-6, 7.014e-12),
+    (400.0, 995.83, 1.4518e-6, 2.803e-12),
+    (450.0, 998.22, 6.4468e-7, 1.184e-12),
+    (500.0, 999.24, 3.0236e-7, 5.215e-13),
+    (600.0, 999.85, 8.2130e-8, 1.137e-13),
+    (700.0, 999.97, 3.1908e-8, 3.070e-14),
+    (800.0, 999.99, 1.7036e-8, 1.136e-14),
+    (900.0, 1000.00, 1.0873e-8, 5.759e-15),
+    (1000.0, 1000.00, 7.5138e-9, 3.561e-15),
+)
+
+# Kinetic temperature above 86 km, defined in [2] by four segments of geometric altitude z [km]:
+# isothermal to 91 km, an ellipse to 110 km, linear to 120 km, then the Bates exponential.
+_T7 = 186.8673  # isothermal segment 86-91 km [K]
+_Z8, _TC, _A8, _A8_AXIS = 91.0, 263.1905, -76.3232, -19.9429  # ellipse: km, K, K, km
+_Z9, _T9, _LK9 = 110.0, 240.0, 12.0  # linear segment: base km, K, gradient K/km
+_Z10, _T10, _T_INF = 120.0, 360.0, 1000.0  # exponential segment: base km, K, exospheric K
+_LAMBDA = _LK9 / (_T_INF - _T10)  # 0.01875 /km: slope continuous at 120 km
+_R0_KM = EARTH_RADIUS_US76 / 1000.0
+_SEGMENT_WIDTH = (0.3, 0.1, 0.3)  # tanh blend widths at 91, 110, 120 km [km]
+_CLAMP_WIDTH = 0.01  # smooth clamps of each segment's argument [km]
+
+# Join onto the 0-86 km fit: tanh weight centred at 88 km, exactly 0 below 80.4 km, 4.5e-5
+# at 86 km, exactly 1 above 95.4 km.
+_JOIN_ALTITUDE = 88000.0  # [m]
+_JOIN_WIDTH = 400.0  # [m]
+
+# Interpolating spline of ln p and ln(rho T) in u = (z - 86 km) / 100 km.
+_SPLINE_UNIT = 100.0  # [km]
+_SPLINE_ROUNDING = 0.005  # hinge width of the spline's cubic pieces (0.5 km) [-]
+_SPLINE_RANGE = (-0.36, 10.14)  # argument clamped smoothly to 50 .. 1100 km [-]
+_SPLINE_CLAMP_WIDTH = 1e-4  # 10 m: shifts u by < 1e-8 inside the table [-]
+
+
+def _spline_basis(u, knots):
+    """``[1, u, hinge(u - u_k)^3 for each knot]``: the C-infinity truncated-power basis."""
+    return [1.0, u] + [hinge(u - knot, _SPLINE_ROUNDING) ** 3 for knot in knots]
+
+
+def _natural_spline(knots, values):
+    """Coefficients of the interpolating spline ``s(u) = a + b u + sum_k e_k hinge(u - u_k)^3``.
+
+    With ``sum e_k = sum e_k u_k = 0`` (natural end conditions) the cubic and quadratic
+    terms cancel outside the knots, so s continues linearly there; the rounded hinges make
+    it C-infinity (a natural cubic spline as the rounding goes to 0). Built once at import.
+    """
+    n = len(knots)
+    matrix = np.zeros((n + 2, n + 2))
+    matrix[:n] = np.column_stack(
+        [np.broadcast_to(term, (n,)) for term in _spline_basis(knots, knots)]
+    )
+    matrix[n, 2:] = 1.0
+    matrix[n + 1, 2:] = knots
+    coefficients = np.linalg.solve(matrix, np.concatenate([values, [0.0, 0.0]]))
+    slope_above = coefficients[1] + 3.0 * float(np.sum(coefficients[2:] * knots**2))
+    return tuple(float(c) for c in coefficients), slope_above
+
+
+def _upper_splines():
+    table = np.array(US76_TABLE_ABOVE_86_KM)
+    knots = (table[:, 0] - table[0, 0]) / _SPLINE_UNIT
+    log_p = _natural_spline(knots, np.log(table[:, 2]))
+    log_rho_t = _natural_spline(knots, np.log(table[:, 3] * table[:, 1]))
+    return tuple(float(k) for k in knots), log_p, log_rho_t
+
+
+_SPLINE_KNOTS, _LOG_P_SPLINE, _LOG_RHO_T_SPLINE = _upper_splines()
+
+
+def _step(x, centre, width):
+    """Smooth step ``(1 + tanh((x - centre) / width)) / 2``: exactly 0 or 1 far from centre."""
+    return 0.5 * (1.0 + ca.tanh((x - centre) / width))
+
+
+def _kinetic_temperature(z):
+    """US76 kinetic temperature [K] above 86 km at geometric altitude z [km], smooth fit.
+
+    The four segments of [2] meet with equal value and slope at 91, 110 and 120 km (their
+    curvature jumps); each is evaluated at a smoothly clamped argument where it is defined
+    and the segments are blended with tanh weights 0.3, 0.1 and 0.3 km wide (error < 0.01 K).
+    """
+    z_ellipse = smooth_clip(z, 80.0, 110.5, _CLAMP_WIDTH)  # |z - 91| < 19.94 km
+    s = (z_ellipse - _Z8) / _A8_AXIS
+    ellipse = _TC + _A8 * ca.sqrt(1.0 - s * s)
+    linear = _T9 + _LK9 * (smooth_clip(z, 100.0, 130.0, _CLAMP_WIDTH) - _Z9)
+    z_exp = smooth_max(z, 110.0, _CLAMP_WIDTH)
+    xi = (z_exp - _Z10) * (_R0_KM + _Z10) / (_R0_KM + z_exp)  # geopotential distance [km]
+    exponential = _T_INF - (_T_INF - _T10) * ca.exp(-_LAMBDA * xi)
+    s91, s110, s120 = (
+        _step(z, centre, width)
+        for centre, width in zip((_Z8, _Z9, _Z10), _SEGMENT_WIDTH, strict=True)
+    )
+    return (_T7 * (1.0 - s91) + ellipse * (s91 - s110) + linear * (s110 - s120)
+            + exponential * s120)
+
+
+def _upper_state(h):
+    """Kinetic T [K], ln(p / 1 Pa) and ln(rho / 1 kg m^-3) above 86 km at geometric h [m].
+
+    ln p and ln(rho T) are interpolating splines through `US76_TABLE_ABOVE_86_KM` (ln(rho T)
+    rather than ln rho: its slope, like that of ln p, depends on T and not on dT/dz, so it
+    is smooth where T bends at 110-120 km); T is `_kinetic_temperature`. Beyond the last row
+    the splines continue linearly (density scale height about 225 km above 1000 km); below
+    50 km they are held (they only enter through the join weight, exactly 0 there).
+    """
+    z = h / 1000.0
+    temperature = _kinetic_temperature(z)
+    u_raw = (z - US76_TABLE_ABOVE_86_KM[0][0]) / _SPLINE_UNIT
+    u_top = smooth_min(u_raw, _SPLINE_RANGE[1], _SPLINE_CLAMP_WIDTH)
+    u = smooth_max(u_top, _SPLINE_RANGE[0], _SPLINE_CLAMP_WIDTH)
+    basis = _spline_basis(u, _SPLINE_KNOTS)
+
+    def spline(fit):
+        coefficients, slope_above = fit
+        value = sum(c * b for c, b in zip(coefficients, basis, strict=True))
+        return value + slope_above * (u_raw - u_top)
+
+    log_pressure = spline(_LOG_P_SPLINE)
+    log_density = spline(_LOG_RHO_T_SPLINE) - ca.log(temperature)
+    return temperature, log_pressure, log_density
+
+
+def _us76(h):
+    """Smooth US76 temperature [K], ln p and ln rho at geometric altitude h [m], 0-1000 km.
+
+    The 0-86 km fit (`_us76_state`, its temperature T_M, density p / (R T_M)) and the upper
+    fit (`_upper_state`, kinetic temperature) blended with a tanh weight centred at 88 km,
+    400 m wide, on T, ln p and ln rho: exactly the lower fit below 80.4 km, exactly the upper
+    one above 95.4 km, C-infinity throughout.
+    """
+    lower_t, lower_log_p = _us76_state(h)
+    lower_log_rho = lower_log_p - ca.log(R_AIR * lower_t)
+    upper_t, upper_log_p, upper_log_rho = _upper_state(h)
+    w = _step(h, _JOIN_ALTITUDE, _JOIN_WIDTH)
+    return (
+        (1.0 - w) * lower_t + w * upper_t,
+        (1.0 - w) * lower_log_p + w * upper_log_p,
+        (1.0 - w) * lower_log_rho + w * upper_log_rho,
+    )
+
+
 @_array_in_array_out
 def us76_temperature(h):
-    """US Standard Atmosphere 1976 temperature [K], smooth fit.
+    """US Standard Atmosphere 1976 temperature [K], smooth fit, -30 km to beyond 1000 km.
 
     Parameters
     ----------
@@ -190,17 +363,20 @@ def us76_temperature(h):
 
     Returns
     -------
-    Molecular-scale temperature ``T_M`` [K] of [2]_, corners of the layer profile rounded over
-    about 300 m. ``T_M`` equals the kinetic temperature below 80 km and exceeds it by at most
-    0.04 % at 86 km (the table's 186.87 K is kinetic; ``T_M`` = 186.946 K). Isothermal above
-    86 km; clamped below -30 km.
+    Temperature [K]. Below 86 km the molecular-scale temperature ``T_M`` of [2]_, corners
+    of the layer profile rounded over about 300 m; ``T_M`` equals the kinetic temperature
+    below 80 km and exceeds it by at most 0.04 % at 86 km (186.946 K vs the table's
+    186.87 K). Above 86 km the kinetic temperature of [2]_ (isothermal to 91 km, elliptical
+    to 110 km, linear to 120 km, then ``T_inf - (T_inf - T_120) exp(-lambda xi)`` rising to
+    1000 K), within 0.01 K of its defining formulas; the two are joined by a tanh blend
+    centred at 88 km. Clamped below -30 km; 1000 K above 1000 km.
     """
-    return _us76_state(h)[0]
+    return _us76(h)[0]
 
 
 @_array_in_array_out
 def us76_pressure(h):
-    """US Standard Atmosphere 1976 pressure [Pa], smooth fit.
+    """US Standard Atmosphere 1976 pressure [Pa], smooth fit, -30 km to beyond 1000 km.
 
     Parameters
     ----------
@@ -209,17 +385,17 @@ def us76_pressure(h):
 
     Returns
     -------
-    Pressure [Pa], within 0.01 % of [2]_ from 0 to 86 km. Above 86 km it decays
-    hydrostatically at the top-layer temperature 186.946 K (scale height about 5.5 km; this
-    underestimates the real thermosphere above ~120 km, where drag no longer matters). A
-    floor of 1e-300 Pa keeps ``log(p)`` finite as h -> infinity.
+    Pressure [Pa]: within 0.01 % of [2]_ from 0 to 86 km; above 86 km an interpolating
+    spline of ln p through Table I of [2]_ (`US76_TABLE_ABOVE_86_KM`: 0.001 % at its rows,
+    the join at 86-90 km included), continued linearly in ln p above 1000 km. A floor of
+    1e-300 Pa keeps ``log(p)`` finite as h -> infinity.
     """
-    return ca.exp(_us76_state(h)[1]) + _PRESSURE_FLOOR
+    return ca.exp(_us76(h)[1]) + _PRESSURE_FLOOR
 
 
 @_array_in_array_out
 def us76_density(h):
-    """US Standard Atmosphere 1976 density ``rho = p / (R T_M)`` [kg/m^3], smooth fit.
+    """US Standard Atmosphere 1976 density [kg/m^3], smooth fit, -30 km to beyond 1000 km.
 
     Parameters
     ----------
@@ -228,18 +404,23 @@ def us76_density(h):
 
     Returns
     -------
-    Density [kg/m^3], R = 287.053 J/(kg K), ``T_M`` from `us76_temperature`. Within 0.2 % of
-    [2]_ from 0 to 86 km (largest next to the 11 km corner); above 86 km it decays
-    monotonically like `us76_pressure` (within 5 % of [2]_ up to 110 km, far too low above
-    ~150 km where the real thermosphere heats up).
+    Density [kg/m^3]. From 0 to 86 km ``p / (R T_M)`` with R = 287.053 J/(kg K): within
+    0.2 % of [2]_ (largest next to the 11 km corner). Above 86 km, where the air is no
+    longer mixed and rho follows from the species number densities, ``exp(s(z)) / T`` with
+    s an interpolating spline of ln(rho T) through Table I of [2]_
+    (`US76_TABLE_ABOVE_86_KM`, every row from 86 to 1000 km) and T the kinetic temperature:
+    within 0.003 % at the rows (the 86-90 km join included), 0.1 % at the Table I rows
+    between them (87, 125 to 175 km). (Fitted through every other row only, it stays within
+    1.4 % of the rows left out: between the rows the full fit is far closer.) Above 1000 km
+    ln rho continues linearly (scale height about 225 km). A floor of
+    1e-300 kg/m^3 keeps ``log(rho)`` finite as h -> infinity.
     """
-    temperature, log_pressure = _us76_state(h)
-    return (ca.exp(log_pressure) + _PRESSURE_FLOOR) / (R_AIR * temperature)
+    return ca.exp(_us76(h)[2]) + _DENSITY_FLOOR
 
 
 @_array_in_array_out
 def us76_speed_of_sound(h):
-    """US Standard Atmosphere 1976 speed of sound ``a = sqrt(gamma R T_M)`` [m/s], smooth fit.
+    """US Standard Atmosphere 1976 speed of sound ``a = sqrt(gamma R T)`` [m/s], smooth fit.
 
     Parameters
     ----------
@@ -248,9 +429,12 @@ def us76_speed_of_sound(h):
 
     Returns
     -------
-    Speed of sound [m/s] with gamma = 1.4, R = 287.053 J/(kg K) [2]_.
+    Speed of sound [m/s] with gamma = 1.4, R = 287.053 J/(kg K) [2]_ and T from
+    `us76_temperature`. Above 86 km, where the table gives none (the air there is no
+    continuum), this is a placeholder from the kinetic temperature (up to 634 m/s at
+    1000 K): finite and positive so the Mach number stays defined.
     """
-    return ca.sqrt(GAMMA_AIR * R_AIR * _us76_state(h)[0])
+    return ca.sqrt(GAMMA_AIR * R_AIR * _us76(h)[0])
 
 
 _MODELS = ("exponential", "us76")
@@ -266,7 +450,8 @@ class Atmosphere:
         ``"exponential"``: Stengel's ``rho = rho0 exp(-h / H)`` [1]_, pressure with the same
         scale height and sea-level pressure 101325 Pa. The lecture gives no temperature
         model, but Mach number needs one, so temperature and speed of sound come from the
-        smooth US76 fit. ``"us76"``: the smooth US76 fit [2]_ for all four quantities.
+        smooth US76 fit. ``"us76"``: the smooth US76 fit [2]_ for all four quantities, 0 to
+        1000 km.
     scale_height : float
         ``H`` [m] of the exponential model (unused by ``"us76"``).
     sea_level_density : float

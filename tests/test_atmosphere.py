@@ -2,9 +2,13 @@
 
 Source of the published rows: *U.S. Standard Atmosphere, 1976*, NOAA-S/T 76-1562 /
 NASA-TM-X-74335, Table I (geometric altitude, SI units), values as printed (5 significant
-figures). The exact layered standard is re-implemented below as an independent REFERENCE
-(from the standard's defining constants and its Table 4 layer-base pressures) so that the
-smooth fit can be compared on a dense grid; the reference is itself pinned to the table.
+figures; 4 for density above 86 km). The exact layered standard is re-implemented below as
+an independent REFERENCE (from the standard's defining constants and its Table 4 layer-base
+pressures) so that the smooth fit can be compared on a dense grid, and so are the four
+segments that define the kinetic temperature above 86 km; each reference is itself pinned to
+the table. Above 86 km density and pressure follow from the species number densities (no
+closed form), so there the fit is checked against the table's rows, including rows it does
+not pass through.
 """
 
 import math
@@ -42,6 +46,30 @@ PUBLISHED_US76 = [
     (70.0, 219.585, 5.2209e0, 8.2829e-5, 297.06),
     (80.0, 198.639, 1.0525e0, 1.8458e-5, 282.54),
     (86.0, 186.870, 3.7338e-1, 6.9580e-6, 274.10),
+]
+# Published US76 Table I rows above 86 km: geometric altitude [km], kinetic T [K], p [Pa],
+# rho [kg/m^3]. The fit passes through these (the module holds its own copy).
+PUBLISHED_US76_UPPER = [
+    (86.0, 186.87, 3.7338e-1, 6.958e-6), (90.0, 186.87, 1.8359e-1, 3.416e-6),
+    (95.0, 188.42, 7.5966e-2, 1.393e-6), (100.0, 195.08, 3.2011e-2, 5.604e-7),
+    (105.0, 208.84, 1.4477e-2, 2.325e-7), (110.0, 240.00, 7.1042e-3, 9.708e-8),
+    (115.0, 300.00, 4.0096e-3, 4.289e-8), (120.0, 360.00, 2.5382e-3, 2.222e-8),
+    (130.0, 469.27, 1.2505e-3, 8.152e-9), (140.0, 559.63, 7.2028e-4, 3.831e-9),
+    (150.0, 634.39, 4.5422e-4, 2.076e-9), (160.0, 696.29, 3.0395e-4, 1.233e-9),
+    (170.0, 747.57, 2.1210e-4, 7.815e-10), (180.0, 790.07, 1.5271e-4, 5.194e-10),
+    (190.0, 825.31, 1.1266e-4, 3.581e-10), (200.0, 854.56, 8.4736e-5, 2.541e-10),
+    (250.0, 941.33, 2.4767e-5, 6.073e-11), (300.0, 976.01, 8.7704e-6, 1.916e-11),
+    (350.0, 990.06, 3.4498e-6, 7.014e-12), (400.0, 995.83, 1.4518e-6, 2.803e-12),
+    (450.0, 998.22, 6.4468e-7, 1.184e-12), (500.0, 999.24, 3.0236e-7, 5.215e-13),
+    (600.0, 999.85, 8.2130e-8, 1.137e-13), (700.0, 999.97, 3.1908e-8, 3.070e-14),
+    (800.0, 999.99, 1.7036e-8, 1.136e-14), (900.0, 1000.00, 1.0873e-8, 5.759e-15),
+    (1000.0, 1000.00, 7.5138e-9, 3.561e-15),
+]
+# Table I rows between those (not used by the fit): km, kinetic T [K], rho [kg/m^3].
+PUBLISHED_US76_BETWEEN_ROWS = [
+    (87.0, 186.87, 5.824e-6), (125.0, 417.23, 1.291e-8), (135.0, 516.59, 5.465e-9),
+    (145.0, 598.78, 2.781e-9), (155.0, 666.80, 1.585e-9), (165.0, 723.13, 9.750e-10),
+    (175.0, 769.81, 6.339e-10),
 ]
 QUANTITIES = ("temperature", "pressure", "density", "speed_of_sound")
 US76_MODEL = {
@@ -85,6 +113,24 @@ def reference_us76(z):
     return {"temperature": t_m, "pressure": p, "density": rho, "speed_of_sound": a}
 
 
+def reference_kinetic_temperature(z):
+    """REFERENCE: the standard's kinetic temperature [K] above 86 km at geometric z [m].
+
+    Its four segments, branchy by design: 186.8673 K to 91 km; the ellipse
+    ``263.1905 - 76.3232 sqrt(1 - ((z - 91) / 19.9429)^2)`` to 110 km; ``240 + 12 (z - 110)``
+    to 120 km; ``1000 - 640 exp(-0.01875 xi)``, ``xi = (z - 120)(r0 + 120) / (r0 + z)`` (km).
+    """
+    km = np.asarray(z, dtype=float) / 1e3
+    r0 = _R0 / 1e3
+    s = np.clip((km - 91.0) / 19.9429, -1.0, 1.0)
+    xi = (km - 120.0) * (r0 + 120.0) / (r0 + np.maximum(km, 0.0))
+    return np.select(
+        [km < 91.0, km < 110.0, km < 120.0],
+        [186.8673, 263.1905 - 76.3232 * np.sqrt(1.0 - s * s), 240.0 + 12.0 * (km - 110.0)],
+        1000.0 - 640.0 * np.exp(-0.01875 * np.maximum(xi, 0.0)),
+    )
+
+
 def sx_function(model):
     """Scalar CasADi SX Function ``h -> model(h)``."""
     h = ca.SX.sym("h")
@@ -121,11 +167,92 @@ def test_us76_fit_matches_exact_standard_on_grid(name, spacing):
     np.testing.assert_allclose(fit, reference_us76(z)[name], rtol=5e-3)
 
 
-def test_us76_continues_plausibly_above_86_km():
-    """Isothermal continuation stays within 5 % of Table I at 90 and 100 km (3.416e-6, 5.604e-7)."""
-    assert us76_density(90e3) == pytest.approx(3.4160e-6, rel=0.05)
-    assert us76_density(100e3) == pytest.approx(5.6040e-7, rel=0.05)
-    assert us76_temperature(200e3) == pytest.approx(186.946, rel=1e-9)
+# --- above 86 km -------------------------------------------------------------------------------
+def test_upper_reference_matches_published_table():
+    """The in-test kinetic-temperature reference reproduces Table I above 86 km to 0.01 K."""
+    for row in PUBLISHED_US76_UPPER + PUBLISHED_US76_BETWEEN_ROWS:
+        assert float(reference_kinetic_temperature(row[0] * 1e3)) == pytest.approx(
+            row[1], abs=0.01), row[0]
+
+
+@pytest.mark.parametrize("row", PUBLISHED_US76_UPPER, ids=lambda row: f"{row[0]:g}km")
+def test_us76_fit_matches_published_table_above_86_km(row):
+    """Density and pressure within 0.1 % (measured: 0.003 %), temperature within 0.1 K
+    (0.08 K at 86 km, where T_M = 186.946 K joins the kinetic 186.87 K) of Table I."""
+    z = row[0] * 1e3
+    assert us76_temperature(z) == pytest.approx(row[1], abs=0.1)
+    assert us76_pressure(z) == pytest.approx(row[2], rel=1e-3)
+    assert us76_density(z) == pytest.approx(row[3], rel=1e-3)
+
+
+@pytest.mark.parametrize("row", PUBLISHED_US76_BETWEEN_ROWS, ids=lambda row: f"{row[0]:g}km")
+def test_us76_fit_between_the_rows_it_passes_through(row):
+    """Table I rows the fit does not pass through: density within 0.5 % (measured 0.1 %)."""
+    assert us76_density(row[0] * 1e3) == pytest.approx(row[2], rel=5e-3)
+
+
+@pytest.mark.parametrize(
+    ("km", "published"),
+    [(100, 5.604e-7), (120, 2.222e-8), (150, 2.076e-9), (200, 2.541e-10), (300, 1.916e-11),
+     (500, 5.215e-13), (1000, 3.561e-15)],
+)
+def test_us76_density_in_the_thermosphere(km, published):
+    """Table I density within 0.1 %; at 120 km the isothermal continuation used before gave
+    1.696e-8 kg/m^3, 24 % low, and at 500 km 6e-36 instead of 5.2e-13."""
+    assert us76_density(km * 1e3) == pytest.approx(published, rel=1e-3)
+
+
+def test_us76_temperature_follows_the_defining_formulas_above_90_km():
+    """Within 0.01 K of the standard's four kinetic-temperature segments on 90..1000 km
+    (every 100 m; the segment joins at 91, 110, 120 km are rounded), within 0.1 K above
+    86 km; 1000 K, and a finite positive speed of sound, up to 2000 km."""
+    z = np.arange(86e3, 2e6 + 1.0, 100.0)
+    fit = evaluate_on_grid(us76_temperature, z)
+    error = np.abs(fit - reference_kinetic_temperature(z))
+    assert np.max(error[z >= 90e3]) < 0.01
+    assert np.max(error) < 0.1
+    sound = evaluate_on_grid(us76_speed_of_sound, z)
+    assert np.all(np.isfinite(sound)) and np.all(sound > 270.0)
+    assert sound[-1] == pytest.approx(math.sqrt(1.4 * 287.053 * 1000.0), rel=1e-9)
+
+
+@pytest.mark.parametrize("z0", [86e3, 88e3, 91e3, 110e3, 120e3])
+@pytest.mark.parametrize("name", QUANTITIES)
+def test_us76_continuous_with_its_slope_across_the_joins(name, z0):
+    """Value and first derivative agree to 1e-6 relative 0.01 mm either side of the 86 km
+    layer top, the 88 km blend onto the upper fit and the 91/110/120 km temperature joins."""
+    h = ca.SX.sym("h")
+    expr = US76_MODEL[name](h)
+    f = ca.Function("f", [h], [expr, ca.jacobian(expr, h)])
+    (below, slope_below), (above, slope_above) = (
+        [float(v) for v in f(z)] for z in (z0 - 1e-5, z0 + 1e-5))
+    assert above == pytest.approx(below, rel=1e-6)
+    assert slope_above == pytest.approx(slope_below, rel=1e-6, abs=1e-12 * abs(below))
+
+
+@pytest.mark.parametrize("name", [*QUANTITIES, "log_density"])
+def test_us76_first_and_second_derivatives_finite_from_minus_10_to_2000_km(name):
+    """d/dh and d2/dh2 (CasADi SX) finite every 100 m from -10 km to 2000 km."""
+    model = (lambda h: ca.log(us76_density(h))) if name == "log_density" else US76_MODEL[name]
+    h = ca.SX.sym("h")
+    expr = model(h)
+    hessian, gradient = ca.hessian(expr, h)
+    z = np.arange(-10e3, 2e6 + 1.0, 100.0)[None, :]
+    values = ca.Function("d", [h], [expr, gradient, hessian])(z)
+    for value in values:
+        assert np.all(np.isfinite(np.array(value))), name
+
+
+def test_us76_above_1000_km_continues_log_density_linearly():
+    """Above the last row ln(rho) and ln(p) are straight lines (scale height about 225 km):
+    equal slopes over 1200-1500 and 1500-1800 km to 1e-6."""
+    slopes = [
+        np.diff(np.log(evaluate_on_grid(model, [1.2e6, 1.5e6, 1.8e6]))) for model in
+        (us76_density, us76_pressure)
+    ]
+    for slope in slopes:
+        assert slope[0] == pytest.approx(slope[1], rel=1e-6)
+    assert -3e5 / slopes[0][0] == pytest.approx(225e3, rel=0.01)
 
 
 # --- exponential model ------------------------------------------------------------------------
@@ -180,7 +307,7 @@ def test_finite_value_gradient_hessian(model, h):
 
 
 def test_log_density_second_derivative_is_continuous():
-    """d2 ln(rho)/dh2 has no jumps on 0..100 km: halving the step halves the largest jump.
+    """d2 ln(rho)/dh2 has no jumps on 0..300 km: halving the step halves the largest jump.
 
     A C1-only model (e.g. the layered standard, whose ln(rho) has kinks) would show jumps
     that do not shrink with the step; the smooth fit's jumps are O(step).
@@ -189,7 +316,7 @@ def test_log_density_second_derivative_is_continuous():
     second = ca.Function("d2", [h], [ca.hessian(ca.log(us76_density(h)), h)[0]])
     largest_jump = {}
     for step in (10.0, 5.0):
-        z = np.arange(0.0, 100e3 + step / 2, step)
+        z = np.arange(0.0, 300e3 + step / 2, step)
         d2 = np.array(second(z[None, :])).ravel()
         assert np.all(np.isfinite(d2))
         largest_jump[step] = np.max(np.abs(np.diff(d2)))
@@ -204,8 +331,8 @@ def test_log_density_second_derivative_is_continuous():
     ids=lambda model: model.__name__,
 )
 def test_density_and_pressure_decrease_monotonically(model):
-    """Strictly decreasing from -5 km to 1000 km (every 50 m), and still positive at 1000 km."""
-    values = evaluate_on_grid(model, np.arange(-5e3, 1e6 + 1.0, 50.0))
+    """Strictly decreasing from -5 km to 2000 km (every 50 m), and still positive at 2000 km."""
+    values = evaluate_on_grid(model, np.arange(-5e3, 2e6 + 1.0, 50.0))
     assert np.all(np.diff(values) < 0.0)
     assert values[-1] > 0.0
 
@@ -259,3 +386,4 @@ def test_atmosphere_is_frozen():
     """Atmosphere is immutable."""
     with pytest.raises(AttributeError):
         Atmosphere().model = "us76"
+
