@@ -1,5 +1,5 @@
-"""Smooth atmosphere models: exponential (Stengel) and a C-infinity fit of the US Standard 1976
-from 0 to 1000 km.
+"""Smooth atmosphere models: exponential (Stengel), a C-infinity fit of the US Standard 1976
+from 0 to 1000 km, and vacuum.
 
 Every model function is a pure expression of the geometric altitude ``h`` [m]: it accepts a
 Python float, a numpy array or a CasADi SX/MX/DM symbol, never branches on the value, is
@@ -12,7 +12,8 @@ splines through Table I (`US76_TABLE_ABOVE_86_KM`: within 0.003 % at its 27 rows
 1000 km, 0.1 % at the Table I rows between them) and T is the standard's kinetic temperature
 (within 0.01 K), joined onto the lower fit by a smooth blend at 86-90 km; above 1000 km
 ln rho and ln p continue linearly. ``us76_density`` of an SX symbol costs 690 SX instructions
-(227 for the 0-86 km fit alone).
+(227 for the 0-86 km fit alone). ``Atmosphere(model="none")`` is vacuum: no density, no
+pressure, placeholder temperature and speed of sound.
 
 References
 ----------
@@ -31,7 +32,15 @@ import casadi as ca
 import numpy as np
 
 from .smooth import hinge, rounded_table, smooth_clip, smooth_max, smooth_min
-from .validation import ProblemError, plain_numbers, positive, show, table_rows
+from .validation import (
+    ProblemError,
+    finite,
+    non_negative,
+    plain_numbers,
+    positive,
+    show,
+    table_rows,
+)
 
 __all__ = [
     "Atmosphere",
@@ -437,7 +446,22 @@ def us76_speed_of_sound(h):
     return ca.sqrt(GAMMA_AIR * R_AIR * _us76(h)[0])
 
 
-_MODELS = ("exponential", "us76")
+_MODELS = ("exponential", "us76", "none")
+
+#: Placeholder temperature [K] and speed of sound [m/s] of the vacuum model ``"none"``: the
+#: US76 sea-level values, so that a Mach number V / a stays finite where there is no air.
+VACUUM_TEMPERATURE = SEA_LEVEL_TEMPERATURE
+VACUUM_SPEED_OF_SOUND = math.sqrt(GAMMA_AIR * R_AIR * SEA_LEVEL_TEMPERATURE)  # 340.29 m/s
+
+
+def _constant_like(h, value):
+    """``value`` shaped like h: a float, an array of h's shape, or a constant CasADi matrix
+    of h's type and sparsity (no dependence on h, so a product with it simplifies away)."""
+    if isinstance(h, np.ndarray):  # dispatch on the type, never on the value
+        return np.full(h.shape, float(value))
+    if isinstance(h, (ca.SX, ca.MX, ca.DM)):
+        return type(h)(h.sparsity(), float(value))
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -446,19 +470,24 @@ class Atmosphere:
 
     Parameters
     ----------
-    model : {"exponential", "us76"}
+    model : {"exponential", "us76", "none"}
         ``"exponential"``: Stengel's ``rho = rho0 exp(-h / H)`` [1]_, pressure with the same
         scale height and sea-level pressure 101325 Pa. The lecture gives no temperature
         model, but Mach number needs one, so temperature and speed of sound come from the
         smooth US76 fit. ``"us76"``: the smooth US76 fit [2]_ for all four quantities, 0 to
-        1000 km.
+        1000 km. ``"none"``: vacuum, density and pressure exactly 0 at every altitude (so
+        dynamic pressure, drag, lift and the nozzle back-pressure loss vanish), temperature
+        and speed of sound the placeholders `VACUUM_TEMPERATURE` (288.15 K) and
+        `VACUUM_SPEED_OF_SOUND` (340.29 m/s) so that Mach numbers stay finite.
     scale_height : float
-        ``H`` [m] of the exponential model (unused by ``"us76"``).
+        ``H`` [m] of the exponential model (unused by the others).
     sea_level_density : float
-        ``rho0`` [kg/m^3] of the exponential model (unused by ``"us76"``).
+        ``rho0`` [kg/m^3] of the exponential model (unused by the others), > 0; for no air
+        use ``model = "none"`` (which accepts 0 here).
     wind : tuple of (altitude m, east m/s, north m/s)
         Wind relative to the rotating surface against altitude (the direction it blows
-        toward), interpolated smoothly and held beyond the rows; empty for calm air.
+        toward), interpolated smoothly and held beyond the rows; empty for calm air and
+        always empty for ``"none"``.
     """
 
     model: str = "exponential"
@@ -471,13 +500,29 @@ class Atmosphere:
             allowed = ", ".join(repr(name) for name in _MODELS)
             raise ProblemError(f"atmosphere.model = {show(self.model)}: must be one of {allowed}")
         positive("atmosphere.scale_height", self.scale_height, "m")
-        positive("atmosphere.sea_level_density", self.sea_level_density, "kg/m^3")
+        if self.model == "none":
+            non_negative("atmosphere.sea_level_density", self.sea_level_density, "kg/m^3")
+        else:
+            density = finite("atmosphere.sea_level_density", self.sea_level_density, "kg/m^3")
+            if density <= 0.0:
+                raise ProblemError(
+                    f"atmosphere.sea_level_density = {density:g} kg/m^3: must be positive "
+                    "(use model = 'none' for vacuum)")
         plain_numbers(self, ("scale_height", "sea_level_density"))
         rows = table_rows("atmosphere.wind", self.wind, 3, "[altitude m, east m/s, north m/s]")
         heights = [r[0] for r in rows]
         if any(b <= a for a, b in zip(heights, heights[1:], strict=False)):
             raise ProblemError(f"atmosphere.wind altitudes {heights} must increase strictly")
+        if rows and self.model == "none":
+            raise ProblemError(f"atmosphere.wind = {show(self.wind)}: model = 'none' is a "
+                               "vacuum, which has no wind; remove the wind rows")
         object.__setattr__(self, "wind", rows)
+
+    @property
+    def has_air(self):
+        """False for the vacuum model ``"none"``: no dynamic pressure, drag, lift or Mach
+        number worth reporting; True otherwise."""
+        return self.model != "none"
 
     def wind_east_north(self, h):
         """Wind (east, north) [m/s] at geometric altitude h [m]; (0, 0) in calm air."""
@@ -487,21 +532,31 @@ class Atmosphere:
         return (rounded_table(alt, east, 100.0)(h), rounded_table(alt, north, 100.0)(h))
 
     def density(self, h):
-        """Density [kg/m^3] at geometric altitude h [m]."""
+        """Density [kg/m^3] at geometric altitude h [m]; exactly 0 for ``"none"``."""
         if self.model == "us76":  # configuration, not the value of h
             return us76_density(h)
+        if self.model == "none":
+            return _constant_like(h, 0.0)
         return exponential_density(h, self.sea_level_density, self.scale_height)
 
     def pressure(self, h):
-        """Pressure [Pa] at geometric altitude h [m]."""
+        """Pressure [Pa] at geometric altitude h [m]; exactly 0 for ``"none"``."""
         if self.model == "us76":
             return us76_pressure(h)
+        if self.model == "none":
+            return _constant_like(h, 0.0)
         return exponential_pressure(h, SEA_LEVEL_PRESSURE, self.scale_height)
 
     def temperature(self, h):
-        """Temperature [K] at geometric altitude h [m] (US76 fit for both models)."""
+        """Temperature [K] at geometric altitude h [m]: the US76 fit (exponential and US76
+        models) or the placeholder `VACUUM_TEMPERATURE` (``"none"``)."""
+        if self.model == "none":
+            return _constant_like(h, VACUUM_TEMPERATURE)
         return us76_temperature(h)
 
     def speed_of_sound(self, h):
-        """Speed of sound [m/s] at geometric altitude h [m] (US76 fit for both models)."""
+        """Speed of sound [m/s] at geometric altitude h [m]: the US76 fit (exponential and
+        US76 models) or the placeholder `VACUUM_SPEED_OF_SOUND` (``"none"``)."""
+        if self.model == "none":
+            return _constant_like(h, VACUUM_SPEED_OF_SOUND)
         return us76_speed_of_sound(h)

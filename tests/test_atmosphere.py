@@ -361,7 +361,10 @@ def test_atmosphere_us76_model():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"model": "us62"}, "atmosphere.model = 'us62': must be one of 'exponential', 'us76'"),
+        (
+            {"model": "us62"},
+            "atmosphere.model = 'us62': must be one of 'exponential', 'us76', 'none'",
+        ),
         ({"scale_height": -5.0}, "atmosphere.scale_height = -5 m: must be positive"),
         ({"scale_height": 0.0}, "atmosphere.scale_height = 0 m: must be positive"),
         ({"scale_height": math.inf}, "atmosphere.scale_height = inf: must be a finite number in m"),
@@ -373,6 +376,25 @@ def test_atmosphere_us76_model():
         (
             {"sea_level_density": -1.225},
             "atmosphere.sea_level_density = -1.225 kg/m\\^3: must be positive",
+        ),
+        (
+            {"sea_level_density": 0.0},
+            "atmosphere.sea_level_density = 0 kg/m\\^3: must be positive "
+            "\\(use model = 'none' for vacuum\\)",
+        ),
+        (
+            {"model": "us76", "sea_level_density": 0},
+            "atmosphere.sea_level_density = 0 kg/m\\^3: must be positive "
+            "\\(use model = 'none' for vacuum\\)",
+        ),
+        (
+            {"model": "none", "sea_level_density": -1.0},
+            "atmosphere.sea_level_density = -1 kg/m\\^3: must be zero or positive",
+        ),
+        (
+            {"model": "none", "wind": ((0.0, 5.0, 0.0),)},
+            "atmosphere.wind = \\(\\(0.0, 5.0, 0.0\\),\\): model = 'none' is a vacuum, "
+            "which has no wind; remove the wind rows",
         ),
     ],
 )
@@ -387,3 +409,37 @@ def test_atmosphere_is_frozen():
     with pytest.raises(AttributeError):
         Atmosphere().model = "us76"
 
+
+# --- vacuum ------------------------------------------------------------------------------------
+def test_vacuum_has_no_air_at_any_altitude_for_every_argument_type():
+    """model="none": density and pressure exactly 0, temperature and speed of sound the
+    sea-level placeholders (288.15 K, 340.29 m/s), for floats, arrays, SX, MX and DM."""
+    vacuum = Atmosphere(model="none")
+    assert not vacuum.has_air
+    assert Atmosphere().has_air and Atmosphere(model="us76").has_air
+    constants = {"density": 0.0, "pressure": 0.0, "temperature": 288.15,
+                 "speed_of_sound": pytest.approx(340.29, abs=0.005)}
+    grid = np.array([[-1e9, 0.0, 1e4], [1e5, 1e6, 1e9]])
+    for name, value in constants.items():
+        method = getattr(vacuum, name)
+        for h in (-1e9, 0.0, 5e4, 1e9):
+            result = method(h)
+            assert isinstance(result, float) and result == value, (name, h)
+        array = method(grid)
+        assert isinstance(array, np.ndarray) and array.shape == grid.shape
+        assert np.all(array == float(method(0.0)))
+        for symbol in (ca.SX.sym("h"), ca.MX.sym("h")):
+            expr = method(symbol)
+            assert type(expr) is type(symbol) and not ca.depends_on(expr, symbol), name
+            assert float(ca.Function("f", [symbol], [expr])(123.0)) == float(method(0.0))
+        assert np.all(np.array(method(ca.DM([1.0, 2.0]))) == float(method(0.0)))
+    h = ca.SX.sym("h")
+    v = ca.SX.sym("v")
+    q = 0.5 * vacuum.density(h) * v * v  # as aero.dynamic_pressure forms it
+    assert q.is_zero()
+    assert vacuum.wind_east_north(3.0) == (0.0, 0.0)
+
+
+def test_vacuum_accepts_zero_sea_level_density():
+    """For model="none" the (unused) exponential density may be 0."""
+    assert Atmosphere(model="none", sea_level_density=0.0).density(0.0) == 0.0
