@@ -75,10 +75,11 @@ def test_models_have_no_aerodynamic_force_and_no_back_pressure_loss(kind):
                                rtol=1e-15, atol=0.0)
 
 
-def test_vacuum_flight_has_exactly_zero_q_and_drag_loss(vacuum_problem):
+@pytest.mark.parametrize("kind", ["flat", "cartesian"])
+def test_vacuum_flight_has_exactly_zero_q_and_drag_loss(vacuum_problem, kind):
     """The open-loop gravity turn flies to burn-out with max q and drag loss exactly 0,
-    and thrust equal to the vacuum thrust throughout."""
-    flight = ascent_opt.simulate(vacuum_problem)
+    and thrust equal to the vacuum thrust throughout (both flat-earth state sets)."""
+    flight = ascent_opt.simulate(dataclasses.replace(vacuum_problem, model=kind))
     summary = flight.summary()
     assert flight.success, flight.message
     assert summary["max_q"] == 0.0
@@ -106,10 +107,11 @@ def test_vacuum_back_pressure_loss_is_zero_where_air_would_cost_thrust(vacuum_pr
         assert thrust == pytest.approx(expected, rel=1e-12), atmosphere.model
 
 
-def test_vacuum_problem_solves_with_zero_drag_loss(vacuum_problem):
+@pytest.mark.parametrize("kind", ["flat", "cartesian"])
+def test_vacuum_problem_solves_with_zero_drag_loss(vacuum_problem, kind):
     """The optimizer converges and its re-flight verifies; drag loss and max q exactly 0.
     Without drag the final speed beats the one in air (5102 m/s, the ascent200 reference)."""
-    solution = ascent_opt.solve(vacuum_problem)
+    solution = ascent_opt.solve(dataclasses.replace(vacuum_problem, model=kind))
     assert solution.success, solution.verdict.text()
     summary = solution.summary()
     assert summary["losses"]["drag"] == 0.0
