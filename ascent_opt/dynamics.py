@@ -109,6 +109,9 @@ class Model:
     steers_in_coast = False
     #: Whether smooth phases favour high-order collocation (the default transcription).
     high_order = False
+    #: Whether the steering control is the thrust angle from the horizontal, so the
+    #: linear tangent law tan(theta) = a + b t can set it.
+    linear_tangent = False
 
     def index(self, name):
         """Position of a state in ``x``."""
@@ -428,6 +431,7 @@ class CartesianModel(Model):
     speed_series = "speed"
     rise_law = "vertical"
     gravity_turn = False
+    linear_tangent = True
 
     def speed_altitude(self, x):
         """Speed (m/s, regularized: finite derivatives at rest) and altitude (m)."""

@@ -171,6 +171,20 @@ def _window(traj, t0, t1):
     return ts[idx], idx
 
 
+def _linear_tangent_parameters(V, plan, traj):
+    """Decision variables ``(a, b)`` of the linear tangent law tan(theta) = a + b t (b in
+    1/s), started from a straight-line fit of tan(theta) over the guess's burns (theta
+    held below 89 deg, where the tangent is steep)."""
+    burn = np.isin(traj.phase, [i for i, n in enumerate(traj.phase_names) if "rise" not in n])
+    t = traj.time[burn] if burn.any() else traj.time
+    theta = np.clip(traj["theta"][burn] if burn.any() else traj["theta"], -1.55, 1.55)
+    b0, a0 = np.polyfit(t, np.tan(theta), 1) if len(t) > 1 else (0.0, np.tan(theta[0]))
+    t_ref = max(float(traj.time[-1]), 1e-9)
+    a = V.add((1,), -1e4, 1e4, a0, max(abs(a0), 1.0))
+    b = V.add((1,), -1e4 / t_ref, 1e4 / t_ref, b0, max(abs(a0), 1.0) / t_ref)
+    return a, b
+
+
 def _controls(V, problem, model, ph, t_nodes, t_guess, u_guess):
     """Control matrix of a phase and its conditions ``[(name, expr)]``: decision variables
     where free, constants otherwise; the steering rows are the model's."""
@@ -255,6 +269,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         d0 = math.radians(problem.guidance.pitchover_angle)
         delta = V.add((1,), lo, hi, min(max(d0, lo), hi), 1.0)
 
+    tangent = _linear_tangent_parameters(V, plan, traj) if any(p.law for p in plan) else None
     x_init = sim.initial_state(problem)
     t_start = 0.0
     prev_end, prev_free = None, []
@@ -284,6 +299,9 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         X = points.embed(X_free, free, held, nx)
         U, conditions = _controls(V, problem, model, ph, tr_t[0] + tau_u * (tr_t[-1] - tr_t[0]),
                                   tr_t, {n: traj[n][idx] for n in names(model.controls)})
+        if ph.law == "linear_tangent":  # tan(theta) = a + b t at the control nodes
+            a, b = tangent
+            U = ca.vertcat(U[0, :], ca.atan(a + b * (t_start + ca.DM(tau_u).T * T)))
         for name, expr in conditions:
             C.add(f"{name} ({ph.name})", expr, 0.0, 0.0)
         t0_phase = t_start
@@ -372,7 +390,8 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     z, lbx, ubx, x0 = V.vector()
     slacks = [sl + (ca.Function("slack", [z], [sl[1]]),) for sl in slacks]
     extract_items = {"objective": quantity, "v_po": v_po if v_po is not None else 0,
-                     "delta": delta if delta is not None else 0}
+                     "delta": delta if delta is not None else 0,
+                     "tangent": ca.vertcat(*tangent) if tangent is not None else ca.DM.zeros(2)}
     for i, (_ph, X, U, T, disc, t0) in enumerate(results_meta):
         extract_items[f"X{i}"] = X
         extract_items[f"U{i}"] = U
@@ -763,7 +782,9 @@ def _solution(problem, method, steering, plan, built, res, status, converged, it
         build_s, solve_s, tuple(phases), plan,
         float(val["v_po"].ravel()[0]) if has_rise else None,
         math.degrees(float(val["delta"].ravel()[0])) if kick else None,
-        losses, diagnosis, raw={"z": z, "lam_g": lam})
+        losses, diagnosis, raw={"z": z, "lam_g": lam},
+        linear_tangent=tuple(float(v) for v in val["tangent"].ravel())
+        if any(p.law for p in plan) else None)
 
 
 def _diagnose(built, g, z):

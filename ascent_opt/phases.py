@@ -23,6 +23,7 @@ class PhasePlan:
     ends_at_pitchover: bool = False
     kick_after: bool = False
     drop_after: float = 0.0  # mass dropped after the phase (kg)
+    law: str = ""  # a parametric steering law of the phase ("linear_tangent")
 
 
 def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
@@ -36,7 +37,11 @@ def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
     veh = problem.vehicle
     ini = problem.initial
     model = model_for(problem)
-    if not model.gravity_turn and steering != "free":
+    if steering == "linear_tangent" and not model.linear_tangent:
+        raise ProblemError(
+            f"steering = 'linear_tangent' needs model = 'cartesian' (the thrust angle from "
+            f"the horizontal is its control); this problem has model = {problem.model!r}")
+    if not model.gravity_turn and steering not in ("free", "linear_tangent"):
         raise ProblemError(
             f"steering = {steering!r}: on the round Earth the optimizer chooses the thrust "
             "direction at every node; use steering = 'free'")
@@ -51,13 +56,15 @@ def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
         last = k == len(veh.stages) - 1
         burnout_mass = veh.mass_at_ignition(k) - stage.propellant_mass
         fixed = stage.min_throttle >= 1.0 and not last and not (phases and k == 0)
-        name = {"vertical": "vertical", "gravity_turn": "gravity_turn", "free": "burn"}[steering]
+        name = {"vertical": "vertical", "gravity_turn": "gravity_turn", "free": "burn",
+                "linear_tangent": "linear_tangent"}[steering]
         phases.append(PhasePlan(
             f"{name}_{stage.name}", k, vertical=steering == "vertical",
             steer=steering == "free", throttle=_throttle(stage),
             duration=stage.burn_time(problem.earth.g0) if fixed else None,
             end_mass=None if last or fixed else burnout_mass, min_mass=burnout_mass,
-            drop_after=veh.dropped_after(k)))
+            drop_after=veh.dropped_after(k),
+            law="linear_tangent" if steering == "linear_tangent" else ""))
         if not last and stage.coast_after > 0:
             phases.append(PhasePlan(f"coast_{stage.name}", k + 1, vertical=steering == "vertical",
                                     steer=model.steers_in_coast,

@@ -34,7 +34,7 @@ PROBLEMS_DIR = Path(str(resources.files("ascent_opt").joinpath("problems")))
 
 MODELS = ("flat", "cartesian", "round")
 PROGRAMS = ("gravity_turn", "pitch_rate", "pitch_table", "vertical")
-STEERING = ("gravity_turn", "free", "vertical")
+STEERING = ("gravity_turn", "free", "vertical", "linear_tangent")
 QUANTITIES = ("final_mass", "final_speed", "final_altitude", "final_time", "total_loss")
 
 
@@ -296,7 +296,9 @@ class Problem:
         The simulation ends when this altitude is reached (m).
     steering : str
         What the optimizer may choose: ``gravity_turn`` (pitch-over and
-        throttle), ``free`` (full steering) or ``vertical``.
+        throttle), ``free`` (full steering), ``vertical``, or ``linear_tangent``
+        (Cartesian model: tan(theta) = a + b t over the burns, a and b optimized; the
+        classic upper-stage law, optimal in vacuum over a flat earth).
     objective : str
         ``"maximize <q>"`` or ``"minimize <q>"``, q in final_mass, final_speed,
         final_altitude, final_time, total_loss.

@@ -69,6 +69,7 @@ class Solution:
     mesh_errors: tuple = ()  # largest relative defect of an explicit integration, per phase
     mesh_history: tuple = ()  # (nodes, largest error, worst miss / allowed) per pass
     verdict: object = None  # ascent_opt.verify.Verdict
+    linear_tangent: tuple | None = None  # (a, b 1/s) of tan(theta) = a + b t, if flown
     refinement: str = ""  # how the mesh refinement ended, in words ("" if none)
     objective_function: object = field(default=None, repr=False)  # a callable objective
     raw: dict = field(default_factory=dict, repr=False)
@@ -154,6 +155,7 @@ class Solution:
             "max_load_factor_time": float(tn[np.argmax(n)]),
             "pitchover_speed": self.pitchover_speed,
             "pitchover_angle": self.pitchover_angle,
+            "linear_tangent": None if self.linear_tangent is None else list(self.linear_tangent),
             "losses": self.losses.as_dict(),
             "checks": [] if verdict is None else [c.as_dict() for c in verdict.checks],
             "resim_final_error": dict(self.resim_final_error),
