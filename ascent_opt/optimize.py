@@ -356,7 +356,15 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     limit("total time exceeds max_time", dur_total / problem.max_time, 0.0, 1.0,
           scale=problem.max_time, unit="s")
     x_end = prev_end
-    for name, expr, lo, hi, ref, unit in final_conditions(problem, model, x_end, scale):
+    conditions = final_conditions(problem, model, x_end, scale)
+    for field_name, expr, ref, unit in (("final_time", dur_total, t_total_guess, "s"),
+                                        ("final_mass", x_end[im], scale[im], "kg")):
+        value = getattr(problem.target, field_name)
+        if value is not None:
+            lo, hi = (value, value) if np.isscalar(value) else value
+            conditions.append((f"{field_name.replace('_', ' ')} misses target.{field_name}",
+                               expr, lo, hi, ref, unit))
+    for name, expr, lo, hi, ref, unit in conditions:
         limit(name, expr / ref, lo / ref, hi / ref, scale=ref, unit=unit)
     end_speed, end_altitude = model.speed_altitude(x_end)
 

@@ -189,7 +189,9 @@ class Target:
 
     ``altitude``, ``speed`` (inertial on the round Earth) and ``flight_path_angle``
     take a number (fixed) or ``[lower, upper]``; so do the velocity components ``vx``
-    (horizontal, downrange) and ``vy`` (vertical) on the flat models. Orbit targets (round
+    (horizontal, downrange) and ``vy`` (vertical) on the flat models, the ``final_time``
+    (s; bounds on the flight's duration) and the ``final_mass`` (kg; e.g. an exact
+    payload plus the propellant left). Orbit targets (round
     model): the
     ``inclination``; ``perigee_altitude`` with ``apogee_altitude``; or
     ``semi_major_axis`` with ``eccentricity``, and optionally ``raan`` and
@@ -201,6 +203,8 @@ class Target:
     flight_path_angle: float | tuple | None = None  # deg
     vx: float | tuple | None = None  # m/s, flat models
     vy: float | tuple | None = None  # m/s, flat models
+    final_time: float | tuple | None = None  # s
+    final_mass: float | tuple | None = None  # kg
     inclination: float | None = None  # deg
     perigee_altitude: float | None = None  # m
     apogee_altitude: float | None = None  # m
@@ -218,7 +222,8 @@ class Target:
         self._check_orbit()
         for name, check, unit in (("altitude", finite, "m"), ("speed", non_negative, "m/s"),
                                   ("flight_path_angle", _angle, "deg"), ("vx", finite, "m/s"),
-                                  ("vy", finite, "m/s")):
+                                  ("vy", finite, "m/s"), ("final_time", positive, "s"),
+                                  ("final_mass", positive, "kg")):
             value = getattr(self, name)
             if value is None:
                 continue

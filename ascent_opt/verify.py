@@ -120,6 +120,9 @@ def final_quantities(problem, x):
     return model_for(problem).final_quantities(x)
 
 
+#: Targets on the whole flight: unit and the floor of their tolerance (s; fraction of the
+#: lift-off mass).
+OTHER_UNITS = {"final_time": ("s", 1.0), "final_mass": ("kg", 1e-2)}
 #: Target fields by kind: angles (deg, absolute), eccentricity (absolute), lengths, speeds.
 ANGLES = ("flight_path_angle", "inclination", "raan", "argument_of_perigee")
 LENGTHS = ("altitude", "perigee_altitude", "apogee_altitude", "semi_major_axis")
@@ -130,6 +133,7 @@ def target_checks(problem, flight, tol):
     tg = problem.target
     x = _final_state(problem, flight)
     have = final_quantities(problem, x)
+    have.update(final_time=float(flight.time[-1]), final_mass=float(flight["m"][-1]))
     R = problem.earth.radius
     vc = math.sqrt(problem.earth.mu / R)
     out = []
@@ -146,6 +150,11 @@ def target_checks(problem, flight, tol):
             allowed, unit, shown = tol.angle, "deg", f"{miss:.3g} deg"
         elif name == "eccentricity":
             allowed, unit, shown = tol.target, "", f"{miss:.3g}"
+        elif name in OTHER_UNITS:
+            unit, floor = OTHER_UNITS[name]
+            floor = floor if name == "final_time" else floor * problem.vehicle.liftoff_mass
+            allowed = tol.target * max(abs(lo), abs(hi), floor)
+            shown = f"{miss:.3g} {unit}"
         else:
             floor = 1e-2 * (R if name in LENGTHS else vc)
             allowed = tol.target * max(abs(lo), abs(hi), floor)
@@ -224,6 +233,8 @@ def _length(metres):
 
 
 def _value(name, value):
+    if name in OTHER_UNITS:
+        return f"{value:.6g} {OTHER_UNITS[name][0]}"
     if name in ANGLES:
         return f"{value:.4g} deg"
     if name == "eccentricity":
