@@ -360,7 +360,8 @@ def format_solution(doc):
         f"  final mass         {doc['final_mass']:12.1f} kg",
         f"  final altitude     {doc['final_altitude'] / 1e3:12.3f} km",
         f"  final speed        {doc['final_speed']:12.1f} m/s",
-        f"  max q              {doc['max_q'] / 1e3:12.2f} kPa at t = {doc['max_q_time']:.1f} s",
+        *([f"  max q              {doc['max_q'] / 1e3:12.2f} kPa at t = "
+           f"{doc['max_q_time']:.1f} s"] if doc.get("has_air", True) else []),
         f"  max load factor    {doc['max_load_factor']:12.2f} g",
         "",
         "velocity budget (m/s)",
@@ -606,6 +607,7 @@ def result_document(problem, result, source=None):
     doc = {"problem": problem.name, "description": problem.description,
            "source": None if source is None else str(source)}
     doc.update(result.summary())
+    doc["has_air"] = problem.atmosphere.has_air  # vacuum: no aerodynamic numbers shown
     doc["losses"]["closure_error"] = result.losses.closure_error
     flight = getattr(result, "resimulation", result)
     if flight is not None:  # the limits against what was flown (a solve: its re-flight)
@@ -631,8 +633,9 @@ def format_summary(doc):
         f"  speed              {doc['final_speed']:12.1f} m/s",
         f"  flight-path angle  {math.degrees(doc['final_flight_path_angle']):12.2f} deg",
         "",
-        f"max dynamic pressure {doc['max_q'] / 1e3:10.2f} kPa at t = {doc['max_q_time']:.1f} s, "
-        f"h = {doc['max_q_altitude'] / 1e3:.2f} km",
+        *([f"max dynamic pressure {doc['max_q'] / 1e3:10.2f} kPa at t = "
+           f"{doc['max_q_time']:.1f} s, h = {doc['max_q_altitude'] / 1e3:.2f} km"]
+          if doc.get("has_air", True) else ["in vacuum: no dynamic pressure, no drag"]),
         f"max load factor      {doc['max_load_factor']:10.2f} g  at t = "
         f"{doc['max_load_factor_time']:.1f} s",
         "",

@@ -53,6 +53,7 @@ BUNDLED = {
     "lecture_gravity_drag": (True, "reached stop altitude"),
     "two_stage": (True, "burn-out"),
     "two_stage_leo": (False, "ground impact at t = 252.9 s"),
+    "vacuum_linear_tangent": (True, "burn-out"),
 }
 
 

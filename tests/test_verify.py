@@ -52,6 +52,13 @@ def reflown_misses(sol):
         miss("altitude", tr["h"][-1], rel("altitude", 1e-2 * R))
         miss("speed", tr["V"][-1], rel("speed", 1e-2 * vc))
         miss("flight_path_angle", math.degrees(tr["gamma"][-1]), tol.angle)
+        miss("vx", tr["V"][-1] * math.cos(tr["gamma"][-1]), rel("vx", 1e-2 * vc))
+        miss("vy", tr["V"][-1] * math.sin(tr["gamma"][-1]), rel("vy", 1e-2 * vc))
+    elif p.model == "cartesian":
+        miss("altitude", tr["y"][-1], rel("altitude", 1e-2 * R))
+        miss("vx", tr["vx"][-1], rel("vx", 1e-2 * vc))
+        miss("vy", tr["vy"][-1], rel("vy", 1e-2 * vc))
+        miss("speed", math.hypot(tr["vx"][-1], tr["vy"][-1]), rel("speed", 1e-2 * vc))
     else:
         r = np.array([tr[n][-1] for n in ("rx", "ry", "rz")])
         v = np.array([tr[n][-1] for n in ("vx", "vy", "vz")])
