@@ -36,7 +36,7 @@ from .losses import LossBudget
 from .optimize import Solution, solve
 from .phases import plan_phases
 from .problem import Guidance, Problem, parse_objective, to_dict
-from .simulate import simulate
+from .simulate import model_for, simulate
 from .validation import ProblemError
 from .vehicle import Stage, Vehicle
 
@@ -304,7 +304,7 @@ def compare(problem: Problem, hand_picked=None, method=None, pitchover_starts=PI
         ``success`` only if every candidate is verified.
     """
     pinned = hand_picked_problem(problem, hand_picked) if hand_picked is not None else None
-    solutions = [solve(problem, method, "free", **solve_options),
+    solutions = [solve(free_steering_problem(problem), method, "free", **solve_options),
                  best_gravity_turn(problem, method, pitchover_starts, **solve_options)]
     if pinned is not None:
         solutions.append(solve(pinned, method, "gravity_turn", **solve_options))
@@ -314,6 +314,19 @@ def compare(problem: Problem, hand_picked=None, method=None, pitchover_starts=PI
     rows = tuple(ComparisonRow.from_solution(label, sol)
                  for label, sol in zip(labels, solutions, strict=False))
     return Comparison(problem, method if method is not None else rows[0].solution.method, rows)
+
+
+def free_steering_problem(problem: Problem) -> Problem:
+    """``problem`` as the free-steering candidate flies it: where the model cannot steer
+    from rest (the polar ``flat`` model divides by the speed) and the problem names no
+    tower, the tower is cleared by a vertical rise to the lowest pitch-over speed the
+    gravity turns may use (``pitchover_speed_bounds[0]``), so every candidate clears the
+    same tower; the solution's first phase, ``tower_clearance``, says so."""
+    ini = problem.initial
+    needs = (model_for(problem).singular_at_rest and ini.speed == 0 and ini.tower is None)
+    if not needs:
+        return problem
+    return problem.replace(initial=replace(ini, tower_speed=problem.pitchover_speed_bounds[0]))
 
 
 def best_gravity_turn(problem: Problem, method=None, starts=PITCHOVER_STARTS,

@@ -112,6 +112,8 @@ class Model:
     #: Whether the steering control is the thrust angle from the horizontal, so the
     #: linear tangent law tan(theta) = a + b t can set it.
     linear_tangent = False
+    #: Whether the equations divide by the speed (then steering cannot start from rest).
+    singular_at_rest = False
 
     def index(self, name):
         """Position of a state in ``x``."""
@@ -134,6 +136,8 @@ class Model:
 @dataclass(frozen=True)
 class FlatModel(Model):
     """The flat-earth vertical-plane model, states (V, gamma, h, range, m)."""
+
+    singular_at_rest = True
 
     def speed_altitude(self, x):
         """Speed (m/s) and altitude (m) of a state, as expressions or floats."""
@@ -490,7 +494,10 @@ class CartesianModel(Model):
 
     def steering_controls(self, add, problem, phase, n, guess):
         """The thrust angle theta from the horizontal at every node where it steers,
-        in [-180, 180] deg, started from the guess; else horizontal."""
+        in [-180, 180] deg, started from the guess; straight up in a vertical phase; else
+        horizontal."""
+        if phase.vertical:
+            return ca.DM.ones(1, n) * (math.pi / 2), []
         if not phase.steer:
             return ca.DM.zeros(1, n), []
         return add((1, n), -math.pi, math.pi, np.asarray(guess["theta"]), 1.0), []

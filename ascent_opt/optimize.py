@@ -149,6 +149,8 @@ def _cut(traj, plan):
     for ph in plan:
         if ph.ends_at_pitchover:
             t1 = t_po if t_po is not None else 1.0
+        elif ph.ends_at:
+            t1 = _first_time(traj, *ph.ends_at)
         elif ph.coast:
             t1 = t + ph.duration
         else:
@@ -157,6 +159,18 @@ def _cut(traj, plan):
         out.append(_window(traj, t, t1))
         t = t1
     return traj, out, t_po
+
+
+def _first_time(traj, kind, value):
+    """First time the flown ``traj`` reaches a speed or an altitude (its end if never)."""
+    series = traj[traj_speed(traj)] if kind == "speed" else traj["altitude"]
+    k = np.flatnonzero(np.asarray(series) >= value)
+    return float(traj.time[k[0]]) if k.size else float(traj.time[-1])
+
+
+def traj_speed(traj):
+    """The name of a Trajectory's speed series."""
+    return "speed" if "speed" in traj.series else "V"
 
 
 def _window(traj, t0, t1):
@@ -345,6 +359,11 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
         if ph.ends_at_pitchover:
             iV = model.index("V")
             C.add("pitch-over speed", (x_last[iV] - v_po) / scale[iV], 0.0, 0.0)
+        if ph.ends_at:  # the tower cleared: a speed or an altitude reached
+            kind, value = ph.ends_at
+            reached = model.speed_altitude(x_last)[0 if kind == "speed" else 1]
+            C.add(f"tower clearance ({kind})", (reached - value) / max(abs(value), 1.0), 0.0,
+                  0.0)
         if ph.end_mass is not None:
             C.add(f"burn-out mass ({ph.name})", (x_last[im] - ph.end_mass) / scale[im], 0.0, 0.0)
         prev_end, prev_free = x_last, free

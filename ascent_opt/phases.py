@@ -23,6 +23,7 @@ class PhasePlan:
     ends_at_pitchover: bool = False
     kick_after: bool = False
     drop_after: float = 0.0  # mass dropped after the phase (kg)
+    ends_at: tuple = ()  # ("speed", m/s) or ("altitude", m): where the phase ends
     law: str = ""  # a parametric steering law of the phase ("linear_tangent")
 
 
@@ -47,7 +48,18 @@ def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
             "direction at every node; use steering = 'free'")
     vertical_start = model.gravity_turn and ini.flight_path_angle >= 90.0 - 1e-9
     phases = []
-    if steering != "vertical" and vertical_start and (steering == "gravity_turn" or ini.speed == 0):
+    steered = steering in ("free", "linear_tangent")
+    if steered and ini.tower is not None:
+        stage = veh.stages[0]
+        phases.append(PhasePlan("tower_clearance", 0, vertical=True, throttle=_throttle(stage),
+                                min_mass=veh.mass_at_ignition(0) - stage.propellant_mass,
+                                ends_at=ini.tower))
+    elif steered and model.singular_at_rest and ini.speed == 0:
+        raise ProblemError(
+            "initial.speed = 0 m/s with free steering: the 'flat' model divides by the speed "
+            "(gamma' = ... / V), so a start from rest needs a vertical rise: set "
+            "initial.tower_speed or initial.tower_height, or use model = 'cartesian'")
+    if steering == "gravity_turn" and vertical_start:
         phases.append(PhasePlan("vertical_rise", 0, vertical=True,
                                 throttle=_throttle(veh.stages[0]),
                                 min_mass=veh.mass_at_ignition(0) - veh.stages[0].propellant_mass,

@@ -168,19 +168,49 @@ class Verification:
 
 @dataclass(frozen=True)
 class InitialState:
-    """State at t = 0 for the flat-earth model (the round model starts on the pad)."""
+    """State at t = 0 for the flat-earth models (the round model starts on the pad), and
+    the tower the vehicle must clear before the optimizer steers.
+
+    Parameters
+    ----------
+    tower_speed, tower_height : float
+        Free or linear-tangent steering starts with a vertical rise (thrust straight up)
+        until this speed (m/s) or this height above the start (m); 0 (default): none,
+        the optimizer steers from the first instant. Give at most one. The ``flat``
+        model divides by the speed, so its free steering from rest needs one.
+    """
 
     speed: float = 0.0  # m/s
     flight_path_angle: float = 90.0  # deg
     altitude: float = 0.0  # m
     range: float = 0.0  # m
+    tower_speed: float = 0.0  # m/s
+    tower_height: float = 0.0  # m
 
     def __post_init__(self):
         non_negative("initial.speed", self.speed, "m/s")
         in_range("initial.flight_path_angle", self.flight_path_angle, -90.0, 90.0, "deg")
         non_negative("initial.altitude", self.altitude, "m")
         finite("initial.range", self.range, "m")
-        plain_numbers(self, ("speed", "flight_path_angle", "altitude", "range"))
+        non_negative("initial.tower_speed", self.tower_speed, "m/s")
+        non_negative("initial.tower_height", self.tower_height, "m")
+        plain_numbers(self, ("speed", "flight_path_angle", "altitude", "range", "tower_speed",
+                             "tower_height"))
+        if self.tower_speed > 0 and self.tower_height > 0:
+            raise ProblemError(f"initial: tower_speed = {self.tower_speed:g} m/s and "
+                               f"tower_height = {self.tower_height:g} m: give one of them")
+        if 0 < self.tower_speed <= self.speed:
+            raise ProblemError(f"initial.tower_speed = {self.tower_speed:g} m/s: must exceed "
+                               f"the initial speed {self.speed:g} m/s")
+
+    @property
+    def tower(self):
+        """``("speed", m/s)`` or ``("altitude", m above the start)`` of the tower, or None."""
+        if self.tower_speed > 0:
+            return ("speed", float(self.tower_speed))
+        if self.tower_height > 0:
+            return ("altitude", float(self.altitude + self.tower_height))
+        return None
 
 
 @dataclass(frozen=True)
