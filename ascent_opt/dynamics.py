@@ -280,6 +280,8 @@ class FlatModel(Model):
 class RoundModel(Model):
     """The round, rotating Earth in inertial axes, states (r, v, m)."""
 
+    azimuth: float = 90.0  # deg from North: the plane of pitch programs
+
     speed_series = "speed"
     rise_law = "vertical"
     gravity_turn = False
@@ -391,7 +393,9 @@ class RoundModel(Model):
 
     def steering_law(self, kind, t, x, w, table):
         """Controls u(t, x) of a steering law (SX): ``vertical`` thrust along the local
-        vertical, ``along`` the air-relative velocity; ``controls``: see
+        vertical, ``along`` the air-relative velocity, ``pitch_rate`` / ``pitch_table``
+        the pitch theta from the local horizontal in the plane of ``azimuth`` (as on the
+        flat models); ``controls``: see
         :func:`node_controls`, the direction renormalized (interpolated unit vectors are
         shorter than 1). w[0] is the throttle."""
         if kind == "controls":
@@ -402,8 +406,19 @@ class RoundModel(Model):
         elif kind == "along":
             v_rel = self.air_velocity(x)
             direction = v_rel / safe_norm(v_rel, SPEED_EPS)
-        else:
-            raise NotImplementedError(f"guidance program {kind!r} needs the flat model")
+        else:  # a pitch program in the vertical plane of the launch azimuth
+            if kind == "pitch_rate":
+                theta = w[1] - w[2] * (t - w[3])
+            else:
+                times, pitch = zip(*table, strict=True)
+                theta = ca.interpolant("pitch", "linear", [list(times)],
+                                       list(np.radians(pitch)))(t)
+            up = x[0:3] / safe_norm(x[0:3], 1.0)
+            east = ca.vertcat(-x[1], x[0], 0) / ca.sqrt(x[0] ** 2 + x[1] ** 2 + 1.0)
+            north = ca.cross(up, east)
+            az = math.radians(self.azimuth)
+            heading = math.sin(az) * east + math.cos(az) * north
+            direction = ca.sin(theta) * up + ca.cos(theta) * heading
         return ca.vertcat(w[0], direction)
 
     def final_quantities(self, x):
@@ -746,8 +761,9 @@ def cartesian_model(earth=None, atmosphere=None, drag_coefficient=0.0,
 
 
 @lru_cache(maxsize=32)
-def round_model(earth=None, atmosphere=None, drag_coefficient=0.0):
-    """Round, rotating Earth, inertial axes (see module docstring).
+def round_model(earth=None, atmosphere=None, drag_coefficient=0.0, azimuth=90.0):
+    """Round, rotating Earth, inertial axes (see module docstring); pitch programs turn
+    in the vertical plane of the launch ``azimuth`` (deg from North).
 
     Controls: throttle and the thrust direction ``(ux, uy, uz)``, a unit vector
     in Earth-centred inertial axes (the optimizer constrains its norm to 1).
@@ -827,7 +843,7 @@ def round_model(earth=None, atmosphere=None, drag_coefficient=0.0):
     extra = table(("speed", "m/s", "inertial speed"), ("radius", "m", "distance from centre"))
     air_velocity = ca.Function("air_velocity", [x], [v_rel], ["x"], ["v_rel"])
     return _make(RoundModel, earth, states, controls, params, t, x, u, p, xdot, out, extra,
-                 air_velocity)
+                 air_velocity, azimuth=float(azimuth))
 
 
 #: The models by the name a problem gives (``Problem.model``), built with defaults.
@@ -837,7 +853,7 @@ def default_model(kind):
 
 
 def _make(cls, earth, states, controls, params, t, x, u, p, xdot, out, extra=(),
-          air_velocity=None):
+          air_velocity=None, **fields):
     kind = {FlatModel: "flat", CartesianModel: "cartesian", RoundModel: "round"}[cls]
     outputs = COMMON_OUTPUTS + tuple(extra)
     # shared subexpressions (density, pressure and speed of sound all evaluate the
@@ -846,4 +862,4 @@ def _make(cls, earth, states, controls, params, t, x, u, p, xdot, out, extra=(),
     exprs = ca.cse([xdot] + [ca.SX(out[s.name]) for s in outputs])
     f = ca.Function(f"{kind}_eom", [t, x, u, p], exprs, ["t", "x", "u", "p"],
                     ["xdot"] + list(names(outputs)))
-    return cls(kind, states, controls, params, outputs, f, air_velocity, earth)
+    return cls(kind, states, controls, params, outputs, f, air_velocity, earth, **fields)

@@ -45,7 +45,10 @@ MODELS = {
     "cartesian": lambda problem, cd: dynamics.cartesian_model(
         problem.earth, problem.atmosphere, cd, problem.flat_gravity,
         problem.site.azimuth if problem.atmosphere.wind else 90.0),
-    "round": lambda problem, cd: dynamics.round_model(problem.earth, problem.atmosphere, cd),
+    "round": lambda problem, cd: dynamics.round_model(
+        problem.earth, problem.atmosphere, cd,
+        problem.site.azimuth if problem.guidance.program in ("pitch_rate", "pitch_table")
+        else 90.0),
 }
 
 

@@ -106,13 +106,24 @@ def test_ideal_delta_v_is_rocket_equation_per_stage():
     assert tr.losses.ideal == pytest.approx(expected, rel=1e-7)
 
 
-def test_round_pitch_programs_need_the_flat_model():
-    """The simulator refuses a pitch-rate program on the round model even when the problem
-    was built without validation (which may refuse it at load time)."""
+@pytest.mark.parametrize("program", ["pitch_rate", "pitch_table"])
+def test_round_pitch_programs_turn_in_the_launch_plane(program):
+    """A pitch program on the round Earth turns the thrust from vertical toward the launch
+    azimuth as on the flat model: the flight heads east for azimuth 90 deg, and its
+    flight-path angle follows the programmed pitch while alpha stays small."""
     p = problem("round")
-    object.__setattr__(p.guidance, "program", "pitch_rate")
-    with pytest.raises(NotImplementedError, match="needs the flat model"):
-        simulate(p)
+    g = dataclasses.replace(p.guidance, program=program, pitch_rate=0.5, pitch_duration=20.0,
+                            pitch_table=((5.0, 90.0), (25.0, 80.0)))
+    tr = simulate(p.replace(guidance=g))
+    assert tr.success, tr.message
+    k = tr.phase_names.index("pitch_over" if program == "pitch_rate" else "pitch_program")
+    end = np.flatnonzero(tr.phase == k)[-1]
+    r = np.array([tr[n][end] for n in ("rx", "ry", "rz")])
+    v_rel = np.asarray(model_for(p.replace(guidance=g)).air_velocity(
+        np.array([tr[n][end] for n in ("rx", "ry", "rz", "vx", "vy", "vz", "m")]))).ravel()
+    east = np.array([-r[1], r[0], 0.0]) / np.hypot(r[0], r[1])
+    assert v_rel @ east > 0  # turned toward the east
+    assert np.degrees(tr["flight_path_angle"][end]) < 89.0
 
 
 # ---------------------------------------------------------------- events
