@@ -40,7 +40,7 @@ from .refine import refine_until_verified, solution_trajectory
 from .signals import names
 from .solution import PhaseResult, Solution, SolveError
 from .targets import final_conditions
-from .transcription import HermiteSimpson, Radau, Trapezoidal
+from .transcription import HermiteSimpson, Radau, Transcription, Trapezoidal
 from .validation import ProblemError
 from .verify import Verdict, failed, verify
 
@@ -537,7 +537,7 @@ def _checked_method(method):
     """A transcription, or a sequence of them (one per phase)."""
     items = method if isinstance(method, (list, tuple)) else (method,)
     for m in items:
-        if not isinstance(m, (Trapezoidal, HermiteSimpson, Radau)):
+        if not isinstance(m, Transcription):
             raise ProblemError(f"method = {m!r}: give a transcription, e.g. HermiteSimpson(100), "
                                "Trapezoidal(400) or Radau(8, 4)")
     return method
@@ -782,10 +782,10 @@ def _solution(problem, method, steering, plan, built, res, status, converged, it
         for k in LOSS_RATES:
             q[k] += T * float(outputs[k] @ built.weights[i])
         costates = ham = None
-        if isinstance(method, Radau):
+        w = method.costate_weights()
+        if w is not None:
             _, sl, scale, free = built.defect_blocks[i]
             nu = lam[sl].reshape(len(free), -1, order="F")
-            w = np.tile(method._B, method.segments)
             # lambda_i = nu_i / (scale w_i) in objective units; J was divided by obj_scale
             lam_phys = np.full((model.nx, nu.shape[1]), np.nan)  # held states: none
             lam_phys[free] = (-nu / (scale[free, None] * w[None, :]) * built.obj_scale

@@ -68,8 +68,21 @@ def _whole_argument(cls_name, label, value, most):
     return int(value)
 
 
-class _Mesh:
-    """Intervals of normalized time shared by the transcriptions (internal)."""
+class Transcription:
+    """The interface every transcription shares: a mesh of intervals of normalized time
+    tau in [0, 1] and, per phase,
+
+    * ``state_tau``, ``control_tau``, ``points_tau``: where states and controls are
+      decision variables and where the dynamics and path limits are evaluated;
+    * ``discretize(X, U, duration, evaluate) -> Discretization``: the defects;
+    * ``interpolate_controls(tau, U)``: the controls between nodes, as the re-flight
+      flies them;
+    * ``costate_weights()``: per point, the weight that turns a defect multiplier into
+      a costate (None where the transcription gives no costate estimate);
+    * ``refined(split)``: a copy with intervals cut in two.
+
+    Adding a transcription is a subclass implementing these; the NLP uses nothing else.
+    """
 
     label = "intervals"
 
@@ -117,8 +130,12 @@ class _Mesh:
     def __hash__(self):
         return hash((type(self).__name__, self._repr_extra(), self.breaks.tobytes()))
 
+    def costate_weights(self):
+        """Per point, the weight turning a defect multiplier into a costate, or None."""
+        return None
 
-class Trapezoidal(_Mesh):
+
+class Trapezoidal(Transcription):
     """Trapezoidal collocation on ``intervals`` intervals (second order)."""
 
     name = "trapezoidal"
@@ -157,7 +174,7 @@ class Trapezoidal(_Mesh):
         return _interpolate_linear(self.control_tau, U, tau)
 
 
-class HermiteSimpson(_Mesh):
+class HermiteSimpson(Transcription):
     """Separated Hermite-Simpson collocation on ``intervals`` intervals.
 
     States live at the mesh points and interval midpoints (2N+1 nodes); controls
@@ -253,7 +270,7 @@ class HermiteSimpson(_Mesh):
         return (u0 * (1 - s) * (1 - 2 * s) + uc * 4 * s * (1 - s) + u1 * s * (2 * s - 1))
 
 
-class Radau(_Mesh):
+class Radau(Transcription):
     """Multi-segment LGR collocation: ``segments`` segments of ``degree`` points."""
 
     name = "lgr"
@@ -295,6 +312,11 @@ class Radau(_Mesh):
     def point_weights(self):
         """Quadrature weight of each collocation point over tau in [0, 1]."""
         return np.concatenate([self._B * w for w in self.widths])
+
+    def costate_weights(self):
+        """The Radau weights of each segment's points: lambda = -nu / w (Garg et al. 2010,
+        the costate estimate of Legendre-Gauss-Radau collocation)."""
+        return np.tile(self._B, self.segments)
 
     def discretize(self, X, U, duration, evaluate):
         """Defects ``sum_l D_il x_l - h_j f(x_i, u_i)`` for every segment j."""
