@@ -29,7 +29,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from . import points
+from . import points, reflight
 from . import simulate as sim
 from .dynamics import LOSS_RATES
 from .earth import launch_azimuth
@@ -880,7 +880,7 @@ def _with_resimulation(sol):
     """Re-fly the optimal controls with CVODES and give the verdict: the terminal miss,
     the worst path-limit excess between nodes, each target and the objective."""
     try:
-        traj = sim.fly_controls(sol)
+        traj = reflight.fly_controls(sol)
     except sim.SimulationError as e:  # the controls cannot be flown: not an answer
         return replace(sol, verdict=Verdict("inaccurate", (f"the re-flight failed: {e}",)))
     err = {n: float(traj[n][-1] - v) for n, v in sol.final.items()}

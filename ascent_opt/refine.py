@@ -14,6 +14,7 @@ import numpy as np
 
 from . import simulate as sim
 from .pathlimits import active
+from .reflight import control_law
 from .signals import names
 from .trajectory import Event, Trajectory
 
@@ -157,8 +158,8 @@ def interval_errors(solution):
         model = sim.model_for(problem, ph.stage)
         X = np.vstack([res.states[n] for n in names(model.states)])
         t0, T = float(res.time[0]), float(res.time[-1] - res.time[0])
-        kind, tau, w = sim._control_law(problem, ph, res, method, t0)
-        integ = sim._integrators(model, kind, tau)
+        kind, tau, w = control_law(problem, ph, res, method, t0)
+        integ = sim.integrators(model, kind, tau)
         p = sim.stage_parameters(problem, ph.stage, ph.vertical)
         ref = np.maximum(np.ptp(X, axis=1), 1e-6 * scale)
         ends = np.searchsorted(method.state_tau, method.breaks)

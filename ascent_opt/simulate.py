@@ -110,7 +110,7 @@ class _Integrators:
 
 
 @lru_cache(maxsize=64)
-def _integrators(model, kind, table=()):
+def integrators(model, kind, table=()):
     """CVODES integrators of ``x' = f(t, x, law(t, x, w), p)`` plus the loss quadratures.
 
     Parameters of the integrators: ``[t0, dt, scale (nx), p, w]``; the state is
@@ -184,8 +184,9 @@ class _Stop:
 
 
 @dataclass
-class _Flight:
-    """What has been flown so far (internal accumulator)."""
+class Flight:
+    """What has been flown so far: segments are flown onto it (:meth:`segment`), and
+    :func:`trajectory_of` makes the Trajectory (also used by :mod:`ascent_opt.reflight`)."""
 
     problem: Problem
     t: float
@@ -209,7 +210,7 @@ class _Flight:
         model = model_for(problem, stage)
         if kind == "pitch_table":
             table = problem.guidance.pitch_table
-        integ = _integrators(model, kind, table)
+        integ = integrators(model, kind, table)
         p = stage_parameters(problem, stage, vertical)
         scale = state_scale(problem)
         w = np.atleast_1d(np.asarray(w, dtype=float))
@@ -367,7 +368,7 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
         - ``time_reversal``, ``mass_rise``: the flight is impossible (a guard).
     """
     g = guidance or problem.guidance
-    fl = _Flight(problem, 0.0, initial_state(problem))
+    fl = Flight(problem, 0.0, initial_state(problem))
     stops = [_Stop("ground_impact", "altitude", 0.0, -1)]
     if problem.stop_altitude is not None:
         stops.insert(0, _Stop("stop_altitude", "altitude", problem.stop_altitude, 1))
@@ -385,8 +386,8 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
                 "time does not advance: no phase has a positive duration",
                 "time_not_advancing"))
     except SimulationError as failure:
-        return _trajectory(fl, False, failure.message, check=False)
-    return _trajectory(fl, *_outcome(fl, ended))
+        return trajectory_of(fl, False, failure.message, check=False)
+    return trajectory_of(fl, *_outcome(fl, ended))
 
 
 def _fly_stages(fl, g, stops):
@@ -481,69 +482,6 @@ def _first_stage_turn(fl, g, stops, t_out):
     return fl.segment("pitch_over", 0, "pitch_rate", w, dur, stops=stops)
 
 
-def fly_controls(solution) -> Trajectory:
-    """Re-fly an optimizer solution open loop with CVODES, from the initial state.
-
-    The throttle and steering follow the transcription's control interpolant; the
-    phase durations, the pitch-over kick and the staging drops are the solution's.
-    Free steering is flown as the pitch attitude theta = gamma + alpha of the nodes
-    (as a vehicle flies a pitch program): holding alpha instead would make the
-    re-flight diverge from gamma's unstable near-vertical dynamics.
-
-    A re-flight has no stop events: it flies every phase to its end, through the ground
-    if it gets there, and is then unsuccessful with message ``ground impact at t = ... s
-    (re-flown through the ground)`` (otherwise ``burn-out``). An integration that fails
-    raises :class:`SimulationError` (a RuntimeError) with a one-line message.
-    """
-    problem = solution.problem
-    fl = _Flight(problem, 0.0, initial_state(problem))
-    for ph, res, method in zip(solution.plan, solution.phases, solution.method, strict=True):
-        T = float(res.time[-1] - res.time[0])
-        kind, tau, w = _control_law(problem, ph, res, method, fl.t)
-        fl.segment(ph.name, ph.stage, kind, w, T, ph.vertical, table=tau)
-        if ph.ends_at_pitchover:
-            fl.events.append(Event("pitchover", fl.t))
-        if ph.kick_after:
-            fl.x = pitch_over(problem, fl.x, solution.pitchover_angle)
-        if ph.drop_after or ph.end_mass is not None:
-            fl.events.append(Event("burnout", fl.t))
-        if ph.drop_after:
-            fl.x[-1] -= ph.drop_after
-            fl.events.append(Event("staging", fl.t))
-    return _trajectory(fl, *_reflight_outcome(fl))
-
-
-def _reflight_outcome(fl):
-    """``(success, message)`` of a re-flight: it has no stop events and flies on through
-    the ground, so the first time the altitude is below 0 (by 1e-9 R, linear between
-    samples) is reported as a ground impact; otherwise ``burn-out``."""
-    ts = np.concatenate([c[0] for c in fl.chunks])
-    h = np.concatenate([c[1]["altitude"] for c in fl.chunks])
-    below = np.flatnonzero(h < -1e-9 * fl.problem.earth.radius)
-    if not below.size:
-        return True, "burn-out"
-    i = int(below[0])
-    t = ts[i] if i == 0 else np.interp(0.0, [h[i], h[i - 1]], [ts[i], ts[i - 1]])
-    return False, f"ground impact at t = {t:.1f} s (re-flown through the ground)"
-
-
-def _control_law(problem, ph, res, method, t0):
-    """``(kind, tau grid, w)`` of the law that flies a solved phase's controls."""
-    model = model_for(problem, ph.stage)
-    U = np.vstack([res.controls[n] for n in names(model.controls)])
-    kind = "controls"
-    if model.flies_attitude(ph):
-        kind = "attitude"
-        U = model.to_attitude(U, np.interp(res.control_time, res.point_time,
-                                           res.point_states["gamma"]))
-    samples = CONTROL_SAMPLES * (getattr(method, "degree", 1))  # polynomials need more
-    tau = np.unique(np.concatenate([
-        np.linspace(0.0, 1.0, samples * (len(method.control_tau) - 1) + 1), method.breaks]))
-    u_fine = method.interpolate_controls(tau, U)
-    T = float(res.time[-1] - res.time[0])
-    return kind, tuple(tau), np.concatenate([[t0, T], u_fine.ravel(order="F")])
-
-
 def _rise_time_estimate(problem, x, g):
     """Three times the time to reach the pitch-over speed at the lift-off acceleration (s)."""
     s = problem.vehicle.stages[0]
@@ -558,7 +496,7 @@ def _flight_path_angle(problem, x):
     return model_for(problem).flight_path_angle_deg(x)
 
 
-def _trajectory(fl, success, message, check=True):
+def trajectory_of(fl, success, message, check=True):
     """The Trajectory of what ``fl`` has flown, ``success`` and ``message`` as given unless
     ``check`` finds the flight impossible: time that runs backwards or does not advance,
     or a mass that rises (by more than 1e-6 of the lift-off mass); that is then the

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from ascent_opt import bundled_problems, load_problem
+from ascent_opt.reflight import _reflight_outcome
 from ascent_opt.simulate import (
+    Flight,
     SimulationError,
-    _Flight,
     _impossible,
-    _reflight_outcome,
     initial_state,
     liftoff_thrust_to_weight,
     simulate,
@@ -163,7 +163,7 @@ def test_segment_raises_one_line_simulation_error():
     the state where it stopped and adding the ``integrator_failure`` event."""
     p = load_problem("two_stage")
     _bypass(p.initial, speed=300.0, altitude=5e3, flight_path_angle=60.0)
-    fl = _Flight(p, 0.0, initial_state(p))
+    fl = Flight(p, 0.0, initial_state(p))
     with pytest.raises(SimulationError) as info:
         fl.segment("coast", 0, "along", 0.0, 1e15)
     assert isinstance(info.value, RuntimeError) and info.value.event == "integrator_failure"
@@ -214,7 +214,7 @@ def test_reflight_through_the_ground_is_reported():
     """A re-flight (``fly_controls``) has no stop events and flies on through the ground;
     its outcome names the first crossing of h = 0, linear between samples."""
     p = load_problem("two_stage")
-    fl = _Flight(p, 0.0, initial_state(p))
+    fl = Flight(p, 0.0, initial_state(p))
     fl.chunks = [(np.array([0.0, 1.0, 2.0]), {"altitude": np.array([0.0, 100.0, 50.0])}),
                  (np.array([2.0, 3.0]), {"altitude": np.array([50.0, -50.0])})]
     assert _reflight_outcome(fl) == (False, "ground impact at t = 2.5 s (re-flown through the "

@@ -270,7 +270,7 @@ def test_a_reflight_the_integrator_cannot_fly_is_inaccurate_not_an_exception(mon
         raise optimize.sim.SimulationError("integrator failed in phase burn at t = 1.0 s: "
                                            "CV_TOO_MUCH_WORK")
 
-    monkeypatch.setattr(optimize.sim, "fly_controls", fails)
+    monkeypatch.setattr(optimize.reflight, "fly_controls", fails)
     sol = solve(load_problem("goddard_cops"), HermiteSimpson(20))
     assert sol.converged and sol.outcome == "inaccurate" and sol.resimulation is None
     assert sol.verdict.reasons == ("the re-flight failed: integrator failed in phase burn at "
