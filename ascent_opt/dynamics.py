@@ -846,10 +846,29 @@ def round_model(earth=None, atmosphere=None, drag_coefficient=0.0, azimuth=90.0)
                  air_velocity, azimuth=float(azimuth))
 
 
-#: The models by the name a problem gives (``Problem.model``), built with defaults.
+def _wind_azimuth(problem):
+    return problem.site.azimuth if problem.atmosphere.wind else 90.0
+
+
+#: The models by the name a problem gives them (``Problem.model``): each builds its model
+#: from the problem and a stage's drag coefficient. A new model is one entry here.
+MODELS = {
+    "flat": lambda problem, cd: flat_model(problem.earth, problem.atmosphere, cd,
+                                           problem.flat_gravity, _wind_azimuth(problem)),
+    "cartesian": lambda problem, cd: cartesian_model(problem.earth, problem.atmosphere, cd,
+                                                     problem.flat_gravity,
+                                                     _wind_azimuth(problem)),
+    "round": lambda problem, cd: round_model(
+        problem.earth, problem.atmosphere, cd,
+        problem.site.azimuth if problem.guidance.program in ("pitch_rate", "pitch_table")
+        else 90.0),
+}
+DEFAULTS = {"flat": flat_model, "cartesian": cartesian_model, "round": round_model}
+
+
 def default_model(kind):
     """The model called ``kind`` with default Earth and atmosphere (for its signal tables)."""
-    return {"flat": flat_model, "cartesian": cartesian_model, "round": round_model}[kind]()
+    return DEFAULTS[kind]()
 
 
 def _make(cls, earth, states, controls, params, t, x, u, p, xdot, out, extra=(),

@@ -32,6 +32,8 @@ from .vehicle import Stage, Vehicle
 #: The bundled problem files: package data, installed with the package (also from a wheel).
 PROBLEMS_DIR = Path(str(resources.files("ascent_opt").joinpath("problems")))
 
+#: The model names (``ascent_opt.dynamics.MODELS`` builds each; listed here so that
+#: loading a problem does not import CasADi).
 MODELS = ("flat", "cartesian", "round")
 PROGRAMS = ("gravity_turn", "pitch_rate", "pitch_table", "vertical")
 STEERING = ("gravity_turn", "free", "vertical", "linear_tangent")

@@ -37,24 +37,9 @@ TOL = 1e-9  # CVODES relative and absolute tolerance (states scaled to order one
 # ---------------------------------------------------------------- problem -> model data
 
 
-#: How a problem's ``model`` name becomes its Model (with a stage's aerodynamics).
-MODELS = {
-    "flat": lambda problem, cd: dynamics.flat_model(
-        problem.earth, problem.atmosphere, cd, problem.flat_gravity,
-        problem.site.azimuth if problem.atmosphere.wind else 90.0),
-    "cartesian": lambda problem, cd: dynamics.cartesian_model(
-        problem.earth, problem.atmosphere, cd, problem.flat_gravity,
-        problem.site.azimuth if problem.atmosphere.wind else 90.0),
-    "round": lambda problem, cd: dynamics.round_model(
-        problem.earth, problem.atmosphere, cd,
-        problem.site.azimuth if problem.guidance.program in ("pitch_rate", "pitch_table")
-        else 90.0),
-}
-
-
 def model_for(problem: Problem, stage: int = 0) -> dynamics.Model:
     """The model of ``problem`` with the aerodynamics of ``stage``."""
-    return MODELS[problem.model](problem, problem.vehicle.stages[stage].drag_coefficient)
+    return dynamics.MODELS[problem.model](problem, problem.vehicle.stages[stage].drag_coefficient)
 
 
 def stage_parameters(problem: Problem, stage: int, vertical: bool = False) -> np.ndarray:

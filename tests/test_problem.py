@@ -380,3 +380,10 @@ def test_to_dict_round_trips_every_bundled_problem():
     for name in bundled_problems():
         p = load_problem(name)
         assert problem_from_dict(to_dict(p)) == p, name
+
+
+def test_every_model_name_has_a_model():
+    from ascent_opt import dynamics
+    from ascent_opt.problem import MODELS
+
+    assert MODELS == tuple(dynamics.MODELS) == tuple(dynamics.DEFAULTS)
