@@ -12,6 +12,7 @@ from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
 from importlib import resources
 from pathlib import Path
 
+from . import dynamics
 from .atmosphere import Atmosphere
 from .earth import Earth, LaunchSite
 from .validation import (
@@ -32,9 +33,7 @@ from .vehicle import Stage, Vehicle
 #: The bundled problem files: package data, installed with the package (also from a wheel).
 PROBLEMS_DIR = Path(str(resources.files("ascent_opt").joinpath("problems")))
 
-#: The model names (``ascent_opt.dynamics.MODELS`` builds each; listed here so that
-#: loading a problem does not import CasADi).
-MODELS = ("flat", "cartesian", "round")
+MODELS = tuple(dynamics.MODELS)  # the model names: "flat", "cartesian", "round"
 PROGRAMS = ("gravity_turn", "pitch_rate", "pitch_table", "vertical")
 STEERING = ("gravity_turn", "free", "vertical", "linear_tangent")
 QUANTITIES = ("final_mass", "final_speed", "final_altitude", "final_time", "total_loss")
