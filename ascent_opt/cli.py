@@ -35,7 +35,6 @@ block in :func:`build_parser`; loading, error reporting and JSON output are shar
 """
 
 import argparse
-import json
 import math
 import os
 import signal
@@ -43,7 +42,10 @@ import sys
 import textwrap
 from pathlib import Path
 
-from .problem import bundled_problems, load_problem, resolve_problem_path, to_dict
+from .problem import bundled_problems, load_problem, resolve_problem_path
+from .results import SUMMARY_SERIES, dumps, jsonable, surface_units
+from .results import result_document as _result_document
+from .signals import surface_unit, unit_text
 from .validation import ProblemError
 
 PROG = "ascent-opt"
@@ -58,22 +60,11 @@ EXIT_BROKEN_PIPE = 141  # as if killed by SIGPIPE, like other command-line tools
 #: measured: 0.46 GB for two_stage on Trapezoidal(6000), 1.3 GB by this estimate).
 BYTES_PER_NODE_VARIABLE = 3_000
 
-#: Units of the scalar entries of the ``simulate --json`` document (SI).
-SUMMARY_UNITS = {
-    "final_time": "s",
-    "final_mass": "kg",
-    "final_altitude": "m",
-    "final_speed": "m/s",
-    "final_flight_path_angle": "rad",
-    "max_q": "Pa",
-    "max_q_time": "s",
-    "max_q_altitude": "m",
-    "max_load_factor": "g0",
-    "max_load_factor_time": "s",
-    "max_axial_load_factor": "g0",
-    "losses": "m/s",
-    "events": "s",
-}
+#: Surface units of the summary entries of the ``simulate`` / ``solve --json`` documents
+#: (a dimensional problem's; each document carries its own ``units``), derived from the
+#: one units table, :func:`ascent_opt.results.surface_units`.
+SUMMARY_UNITS = {k: u for k, u in surface_units().items()
+                 if k in SUMMARY_SERIES or k == "pitchover_angle"}
 
 
 class _BadInput(Exception):
@@ -333,14 +324,15 @@ def _cmd_solve(args) -> int:
 
 
 def format_solution(doc):
-    """Readable report of a ``solve`` document."""
+    """Readable report of a ``solve`` document (display units: km, kPa, deg; a
+    nondimensional problem's plain numbers say so)."""
     lo = doc["losses"]
     lines = [
         f"{doc['problem']}: {doc['outcome'].upper()} (IPOPT {doc['status']}, "
         f"{doc['iterations']} iterations, {doc['solve_seconds']:.2f} s solve, "
         f"{doc['build_seconds']:.2f} s build)",
         f"  method {doc['method']}, steering {doc['steering']}",
-        f"  objective ({doc['objective_name']}): {doc['objective']:.6g}",
+        f"  objective ({doc['objective_name']}): {_shown(doc, 'objective', '.6g')}",
     ]
     if doc["refinement"]:
         lines.append(f"  {doc['refinement']}")
@@ -351,25 +343,29 @@ def format_solution(doc):
         lines += ["", "the re-flight misses (not a verified answer):"]
         lines += [f"  {c['text']}" for c in doc["checks"] if not c["ok"]]
     if doc["pitchover_speed"] is not None:
-        lines.append(f"  pitch-over at {doc['pitchover_speed']:.2f} m/s"
-                     + (f", kick {doc['pitchover_angle']:.3f} deg"
+        lines.append(f"  pitch-over at {_shown(doc, 'pitchover_speed', '.2f')}"
+                     + (f", kick {_shown(doc, 'pitchover_angle', '.3f')}"
                         if doc["pitchover_angle"] is not None else ""))
+    miss_units = doc["units"].get("resim_final_error", {})
     lines += [
         "",
-        f"  final time         {doc['final_time']:12.2f} s",
-        f"  final mass         {doc['final_mass']:12.1f} kg",
-        f"  final altitude     {doc['final_altitude'] / 1e3:12.3f} km",
-        f"  final speed        {doc['final_speed']:12.1f} m/s",
-        *([f"  max q              {doc['max_q'] / 1e3:12.2f} kPa at t = "
-           f"{doc['max_q_time']:.1f} s"] if doc.get("has_air", True) else []),
-        f"  max load factor    {doc['max_load_factor']:12.2f} g",
+        f"  final time         {_shown(doc, 'final_time', '12.2f')}",
+        f"  final mass         {_shown(doc, 'final_mass', '12.1f')}",
+        f"  final altitude     {_shown(doc, 'final_altitude', '12.3f')}",
+        f"  final speed        {_shown(doc, 'final_speed', '12.1f')}",
+        *([f"  max q              {_shown(doc, 'max_q', '12.2f')} at t = "
+           f"{_shown(doc, 'max_q_time', '.1f')}"] if doc.get("has_air", True) else []),
+        f"  max load factor    {_shown(doc, 'max_load_factor', '12.2f')}",
         "",
-        "velocity budget (m/s)",
-        f"  ideal {lo['ideal']:.1f}, gravity {lo['gravity']:.1f}, drag {lo['drag']:.1f}, "
-        f"steering {lo['steering']:.1f}, total loss {lo['total_loss']:.1f}",
+        f"velocity budget ({_unit(doc, 'losses')})",
+        "  " + ", ".join(f"{text} {_shown(doc, 'losses', '.1f', lo[k], with_unit=False)}"
+                         for text, k in (("ideal", "ideal"), ("gravity", "gravity"),
+                                         ("drag", "drag"), ("steering", "steering"),
+                                         ("total loss", "total_loss"))),
         "",
         "re-flown with CVODES: final miss "
-        + ", ".join(f"{k} {v:+.3g}" for k, v in doc["resim_final_error"].items())
+        + ", ".join(f"{k} {v:+.3g} {unit_text(miss_units.get(k, ''))}".rstrip()
+                    for k, v in doc["resim_final_error"].items())
         + f"; worst path-limit excess between nodes {100 * doc['resim_max_path_violation']:.2f} %",
     ]
     return "\n".join(lines)
@@ -405,33 +401,35 @@ def _cmd_compare(args) -> int:
 
 def comparison_document(result, source=None):
     """The ``compare --json`` document: :meth:`ascent_opt.compare.Comparison.to_dict` plus
-    ``source`` (SI units; one entry of ``rows`` per candidate, in table order)."""
+    ``source`` (surface units, the same as ``solve --json``: SI, angles in deg, load factors
+    in g0; one entry of ``rows`` per candidate, in table order)."""
     doc = result.to_dict()
     doc["source"] = None if source is None else str(source)
     return doc
 
 
 def comparison_csv(result):
-    """One CSV line per candidate (SI units in the header), losses as ``loss_<term>``."""
+    """One CSV line per candidate, the units of ``compare --json`` in the header, losses as
+    ``loss_<term>``."""
     import csv
     import io
 
+    doc = result.to_dict()
+    units = doc["units"]
     rows = []
-    for r in result.rows:
-        d = r.to_dict()
+    for r in doc["rows"]:
+        d = dict(r)
         losses = d.pop("losses")
         d.update({f"loss_{k}": v for k, v in losses.items()})
         rows.append(d)
-    units = {"final_flight_path_angle": "deg", "pitchover_angle": "deg"}
-    from .compare import ROW_UNITS
 
-    def unit(k):
-        u = "m/s" if k.startswith("loss_") else units.get(k, ROW_UNITS.get(k, ""))
-        return f"{k} [{u}]" if u and k != "objective" else k
+    def head(k):
+        u = units.get("losses") if k.startswith("loss_") else units.get(k)
+        return f"{k} [{u}]" if isinstance(u, str) and u not in ("", "-") else k
 
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow([unit(k) for k in rows[0]])
+    writer.writerow([head(k) for k in rows[0]])
     for d in rows:
         writer.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v)
                          for v in d.values()])
@@ -579,79 +577,90 @@ def _version():
 
 
 def _jsonable(obj):
-    """``obj`` with non-finite floats replaced by None (strict JSON has no nan or inf)."""
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
+    """:func:`ascent_opt.results.jsonable`: plain JSON data, non-finite floats as None."""
+    return jsonable(obj)
 
 
 def _dumps(doc):
-    return json.dumps(_jsonable(doc), indent=2, allow_nan=False)
+    """:func:`ascent_opt.results.dumps`, the one JSON encoder (strict, non-finite as null)."""
+    return dumps(doc)
 
 
 def result_document(problem, result, source=None):
     """The ``--json`` document of ``simulate`` (a Trajectory) or ``solve`` (a Solution):
-    the result's ``summary()`` plus provenance, SI units.
+    :func:`ascent_opt.results.result_document` without the time series.
 
     Keys: ``problem`` (name), ``description``, ``source`` (the TOML path), every entry of
     the summary (``success``, ``final_time``, ``final_mass``, ..., ``losses``; a Solution
-    adds ``objective``, ``status``, ``iterations``, timings and the re-simulation check),
-    ``path_limits`` (each limit in force against the flight, for a solve its re-flight:
-    limit, peak, time, relative excess), ``units`` and ``definition`` (the whole problem
-    as a nested dict, infinite limits written as ``"inf"``).
+    adds ``objective``, ``status``, ``iterations``, timings and the re-simulation check)
+    in surface units (SI, angles in deg, load factors in g0), ``path_limits``, ``units``
+    (of every entry; ``"nondimensional"`` for a nondimensional problem's lengths and
+    speeds) and ``definition`` (the whole problem as a nested dict).
     """
-    doc = {"problem": problem.name, "description": problem.description,
-           "source": None if source is None else str(source)}
-    doc.update(result.summary())
-    doc["has_air"] = problem.atmosphere.has_air  # vacuum: no aerodynamic numbers shown
-    doc["losses"]["closure_error"] = result.losses.closure_error
-    flight = getattr(result, "resimulation", result)
-    if flight is not None:  # the limits against what was flown (a solve: its re-flight)
-        from .pathlimits import peaks
+    return _result_document(result, problem, source, series=False)
 
-        doc["path_limits"] = peaks(problem.limits, flight)
-    doc["units"] = SUMMARY_UNITS
-    doc["definition"] = to_dict(problem)
-    return doc
+
+def _unit(doc, key):
+    """The display unit of document entry ``key`` (``km`` for m, ``kPa`` for Pa)."""
+    unit = doc["units"].get(key, "")
+    return surface_unit(key, unit if isinstance(unit, str) else "", display=True,
+                        nondimensional=doc.get("nondimensional", False))[0]
+
+
+def _shown(doc, key, fmt, value=None, with_unit=True):
+    """``"<number> <unit>"`` of document entry ``key`` (or of ``value``, held in that
+    entry's unit) in display units: ``"186.103 km"``, ``"2.17 deg"`` (without ``with_unit``:
+    the number alone). A nondimensional problem's lengths, speeds, times and masses are
+    plain numbers (6 significant digits) followed by ``(nondimensional)``."""
+    unit = doc["units"].get(key, "")
+    shown, factor = surface_unit(key, unit if isinstance(unit, str) else "", display=True,
+                                 nondimensional=doc.get("nondimensional", False))
+    x = doc[key] if value is None else value
+    if shown.startswith("nondimensional") and fmt.endswith("f"):
+        fmt = fmt.split(".")[0] + ".6g"
+    text = "-" if x is None or not math.isfinite(x) else format(x * factor, fmt)
+    return f"{text} {unit_text(shown)}".rstrip() if with_unit else text
 
 
 def format_summary(doc):
-    """Readable report of a ``simulate`` document (display units: km, kPa, deg)."""
+    """Readable report of a ``simulate`` document (display units: km, kPa, deg; a
+    nondimensional problem's plain numbers say so)."""
     lo = doc["losses"]
+
+    def budget(value, fmt="12.1f"):
+        return _shown(doc, "losses", fmt, value, with_unit=False)
+
     lines = [
         f"{doc['problem']}: {doc['message']}"
-        + (f" at t = {doc['final_time']:.2f} s" if doc["success"] else "  (FAILED)"),
+        + (f" at t = {_shown(doc, 'final_time', '.2f')}" if doc["success"] else "  (FAILED)"),
         "",
         "final state",
-        f"  time               {doc['final_time']:12.2f} s",
-        f"  mass               {doc['final_mass']:12.1f} kg",
-        f"  altitude           {doc['final_altitude'] / 1e3:12.3f} km",
-        f"  speed              {doc['final_speed']:12.1f} m/s",
-        f"  flight-path angle  {math.degrees(doc['final_flight_path_angle']):12.2f} deg",
+        f"  time               {_shown(doc, 'final_time', '12.2f')}",
+        f"  mass               {_shown(doc, 'final_mass', '12.1f')}",
+        f"  altitude           {_shown(doc, 'final_altitude', '12.3f')}",
+        f"  speed              {_shown(doc, 'final_speed', '12.1f')}",
+        f"  flight-path angle  {_shown(doc, 'final_flight_path_angle', '12.2f')}",
         "",
-        *([f"max dynamic pressure {doc['max_q'] / 1e3:10.2f} kPa at t = "
-           f"{doc['max_q_time']:.1f} s, h = {doc['max_q_altitude'] / 1e3:.2f} km"]
+        *([f"max dynamic pressure {_shown(doc, 'max_q', '10.2f')} at t = "
+           f"{_shown(doc, 'max_q_time', '.1f')}, h = {_shown(doc, 'max_q_altitude', '.2f')}"]
           if doc.get("has_air", True) else ["in vacuum: no dynamic pressure, no drag"]),
-        f"max load factor      {doc['max_load_factor']:10.2f} g  at t = "
-        f"{doc['max_load_factor_time']:.1f} s",
+        f"max load factor      {_shown(doc, 'max_load_factor', '10.2f')}  at t = "
+        f"{_shown(doc, 'max_load_factor_time', '.1f')}",
         "",
-        "velocity budget (m/s)",
-        f"  ideal (rocket)     {lo['ideal']:12.1f}",
-        f"  gravity loss       {_minus(lo['gravity']):12.1f}",
-        f"  drag loss          {_minus(lo['drag']):12.1f}",
-        f"  steering loss      {_minus(lo['steering']):12.1f}",
-        f"  Earth rotation     {lo['rotation']:+12.1f}",
-        f"  total loss         {lo['total_loss']:12.1f}",
-        f"  achieved           {lo['achieved']:12.1f}",
+        f"velocity budget ({_unit(doc, 'losses')})",
+        f"  ideal (rocket)     {budget(lo['ideal'])}",
+        f"  gravity loss       {budget(_minus(lo['gravity']))}",
+        f"  drag loss          {budget(_minus(lo['drag']))}",
+        f"  steering loss      {budget(_minus(lo['steering']))}",
+        f"  Earth rotation     {budget(lo['rotation'], '+12.1f')}",
+        f"  total loss         {budget(lo['total_loss'])}",
+        f"  achieved           {budget(lo['achieved'])}",
         f"  closure error      {lo['closure_error']:12.1e}",
         "",
         "events",
     ]
-    lines += [f"  {e['name']:<18} {e['time']:9.2f} s" for e in doc["events"]] or ["  (none)"]
+    lines += [f"  {e['name']:<18} {_shown(doc, 'events', '9.2f', e['time'])}"
+              for e in doc["events"]] or ["  (none)"]
     return "\n".join(lines)
 
 

@@ -106,7 +106,8 @@ class Solution:
         return float(self.phases[-1].time[-1])
 
     def series(self, name):
-        """``(time, values)`` of a state, control or output over all phases."""
+        """``(time, values)`` of a state, control or output over all phases (SI,
+        radians)."""
         ts, vs = [], []
         for ph in self.phases:
             for t_key, src in (("time", ph.states), ("control_time", ph.controls),
@@ -120,7 +121,10 @@ class Solution:
         return np.concatenate(ts), np.concatenate(vs)
 
     def summary(self):
-        """Headline numbers as a plain dict (SI units), CLI ``--json`` keys."""
+        """Headline numbers as a plain dict, the CLI ``--json`` keys: SI units, angles in
+        radians (``final_flight_path_angle``), except ``pitchover_angle`` in deg as the
+        problem gives it. ``solve --json`` shows them in the problem's units, angles in
+        degrees (:func:`ascent_opt.results.result_document`)."""
         tq, q = self.series("dynamic_pressure")
         tn, n = self.series("load_factor")
         f = self.final

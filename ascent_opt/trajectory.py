@@ -70,8 +70,13 @@ class Trajectory:
         return float(self.time[i]), float(self[name][i]), float(self["altitude"][i])
 
     def summary(self):
-        """Headline numbers as a plain dict (SI units) of Python floats, strings and lists:
-        copies, never views of the trajectory's arrays."""
+        """Headline numbers as a plain dict of Python floats, strings and lists: copies,
+        never views of the trajectory's arrays.
+
+        SI units, angles in radians, like the series (``final_flight_path_angle``: rad;
+        load factors: multiples of g0). The user surfaces (JSON, CSV, text) show them in
+        the problem's units, angles in degrees
+        (:func:`ascent_opt.results.result_document`)."""
         t_q, q_max, h_q = self.at_max("dynamic_pressure")
         t_n, n_max, h_n = self.at_max("load_factor")
         speed = self["speed"] if "speed" in self.series else self["V"]
@@ -94,7 +99,9 @@ class Trajectory:
         }
 
     def to_pandas(self):
-        """A pandas DataFrame of every series, indexed by time (needs pandas)."""
+        """A pandas DataFrame of every series, indexed by time (needs pandas); SI units
+        and radians, as the series (a CSV file from :func:`ascent_opt.save_result` has
+        the same columns in degrees)."""
         import pandas as pd
 
         df = pd.DataFrame({k: np.asarray(v) for k, v in self.series.items()})

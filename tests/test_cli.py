@@ -261,3 +261,73 @@ def test_solve_progress_goes_to_stderr_only(capfd):
     assert _json.loads(out)["success"] is True
     lines = [ln for ln in err.splitlines() if ln.startswith("ipopt iter")]
     assert len(lines) == _json.loads(out)["iterations"] + 1
+
+
+# ---------------------------------------------------------------- units at the surface
+
+
+def test_json_angles_are_degrees(capsys):
+    """The JSON final flight-path angle is in degrees (the Trajectory holds radians)."""
+    import math
+
+    from ascent_opt import simulate
+
+    status, out, _ = run(capsys, "simulate", "two_stage", "--json")
+    doc = strict_json(out)
+    traj = simulate(load_problem("two_stage"))
+    assert status == 0 and doc["units"]["final_flight_path_angle"] == "deg"
+    assert doc["final_flight_path_angle"] == pytest.approx(
+        math.degrees(traj["flight_path_angle"][-1]), rel=1e-12)
+    status, out, _ = run(capsys, "simulate", "lecture_drag_tw2", "--json")
+    assert strict_json(out)["final_flight_path_angle"] == pytest.approx(90.0)  # vertical
+
+
+def test_load_factor_is_g0_in_csv_json_and_plots(tmp_path, capsys):
+    """The load factor has one unit, g0, in the CSV header, the JSON units and the plots."""
+    import pandas as pd
+
+    from ascent_opt.plotting import axis_label, dashboard
+    from ascent_opt.results import load_result
+
+    csv, png = tmp_path / "f.csv", tmp_path / "f.png"
+    status, out, _ = run(capsys, "simulate", "two_stage", "--json")
+    doc = strict_json(out)
+    assert status == 0
+    assert doc["units"]["max_load_factor"] == doc["units"]["max_axial_load_factor"] == "g0"
+    assert doc["units"]["path_limits"]["max_load_factor"] == "g0"
+    assert run(capsys, "simulate", "two_stage", "--out", str(csv))[0] == 0
+    columns = pd.read_csv(csv, comment="#").columns
+    assert "load_factor [g0]" in columns and "load_factor_axial [g0]" in columns
+    assert not any(c.endswith("[-]") and "load_factor" in c for c in columns)
+    assert axis_label("load_factor") == "Total load factor [g0]"
+    assert axis_label("load_factor_axial") == "Axial load factor [g0]"
+    fig = dashboard(load_result(csv))
+    by_title = {a.get_title(): a for a in fig.axes}
+    assert by_title["Load factor"].get_ylabel() == "Load factor [g0]"
+    fig.savefig(png)
+
+
+def test_goddard_text_says_nondimensional(capsys):
+    """goddard_cops (R = mu = g0 = 1) is nondimensional: no km, no m/s, and it says so."""
+    status, out, _ = run(capsys, "simulate", "goddard_cops")
+    assert status == 0
+    assert "nondimensional" in out and " km" not in out and "m/s" not in out
+    assert "90.00 deg" in out  # angles stay in degrees
+    status, out, _ = run(capsys, "solve", "goddard_cops", "--nodes", "20")
+    assert status == 0
+    assert "nondimensional" in out and " km" not in out and "m/s" not in out and "kPa" not in out
+    altitude = next(line for line in out.splitlines() if "final altitude" in line)
+    assert altitude.split()[2:] == [altitude.split()[2], "(nondimensional)"]
+    assert float(altitude.split()[2]) == pytest.approx(0.01283, rel=1e-2)  # COPS: h(T) - 1
+    status, out, _ = run(capsys, "solve", "goddard_cops", "--nodes", "20", "--json")
+    doc = strict_json(out)
+    assert doc["nondimensional"] is True
+    assert doc["units"]["final_altitude"] == doc["units"]["final_speed"] == "nondimensional"
+    assert doc["units"]["final_flight_path_angle"] == "deg"
+    assert doc["units"]["solve_seconds"] == "s"  # wall-clock time is still in seconds
+
+
+def test_dimensional_text_has_display_units(capsys):
+    status, out, _ = run(capsys, "simulate", "two_stage")
+    assert status == 0 and "nondimensional" not in out
+    assert " km" in out and " kPa" in out and " m/s" in out and " deg" in out

@@ -1,7 +1,8 @@
 """Result files: JSON and CSV of a Trajectory and of a Solution, loaded back equal.
 
-Floats are written with 17 significant digits, so a round trip is exact; the tests allow
-1e-12 relative anyway, as the issue states.
+The files hold surface units (angles in degrees, load factors in g0); loading converts
+back to SI and radians. Floats are written exactly, and a degree conversion there and
+back costs at most an ulp or two; the tests allow 1e-12 relative, as the issue states.
 """
 
 import dataclasses
@@ -22,7 +23,14 @@ from ascent_opt import (
     solve,
 )
 from ascent_opt.cli import main
-from ascent_opt.results import result_document, series_units
+from ascent_opt.problem import to_dict
+from ascent_opt.results import (
+    FORMAT,
+    dumps,
+    result_document,
+    series_units,
+    surface_units,
+)
 
 
 @pytest.fixture(scope="module")
@@ -39,14 +47,20 @@ def solution():
 
 
 def same_summary(a, b):
-    """Summaries equal, NaN equal to NaN."""
+    """Summaries equal (floats to 1e-12 relative), NaN equal to NaN."""
     assert a.keys() == b.keys()
     for k in a:
         x, y = a[k], b[k]
         if isinstance(x, float) and math.isnan(x):
             assert isinstance(y, float) and math.isnan(y), k
+        elif isinstance(x, float):
+            assert y == pytest.approx(x, rel=1e-12, abs=1e-300), k
         elif isinstance(x, dict):
             same_summary(x, y)
+        elif isinstance(x, list) and x and isinstance(x[0], dict):
+            assert len(x) == len(y), k
+            for u, v in zip(x, y, strict=True):
+                same_summary(u, v)
         else:
             assert x == y, k
 
@@ -76,6 +90,7 @@ def test_trajectory_round_trip(tmp_path, flight, suffix):
     assert loaded.problem == problem  # the exact inputs, rebuilt and validated
     assert loaded.units["V"] == "m/s" and loaded.units["dynamic_pressure"] == "Pa"
     assert loaded.units["gravity_loss"] == "m/s" and loaded.units["time"] == "s"
+    assert loaded.units["gamma"] == "rad"  # the loaded arrays are SI, radians
     # a Trajectory-like immutable object
     with pytest.raises(dataclasses.FrozenInstanceError):
         loaded.time = None
@@ -110,27 +125,136 @@ def test_csv_is_a_spreadsheet_table_with_units(tmp_path, flight):
     problem, traj = flight
     path = save_result(traj, tmp_path / "t.csv", problem=problem)
     text = path.read_text()
-    assert text.startswith("# ascent_opt.result v1 (CSV)")
+    assert text.startswith("# ascent_opt.result v2 (CSV)")
     df = pd.read_csv(path, comment="#")
+    units = surface_units(traj.model)
     assert list(df.columns[:4]) == ["time [s]", "phase [-]", *[
-        f"{n} [{series_units(traj)[n]}]" for n in list(traj.series)[:2]]]
+        f"{n} [{units[n]}]" for n in list(traj.series)[:2]]]
     assert "dynamic_pressure [Pa]" in df.columns and "V [m/s]" in df.columns
     assert len(df) == len(traj.time)
     np.testing.assert_allclose(df["altitude [m]"].to_numpy(), traj["altitude"], rtol=1e-12)
     meta = dict(line[2:].split(": ", 1) for line in text.splitlines()[1:]
                 if line.startswith("# "))
-    assert json.loads(meta["summary"])["final_mass"] == traj.summary()["final_mass"]
-    assert json.loads(meta["problem"])["name"] == "two_stage"
+    assert json.loads(meta["final_mass"]) == traj.summary()["final_mass"]
+    assert json.loads(meta["definition"])["name"] == "two_stage"
+    assert json.loads(meta["problem"]) == "two_stage"
+
+
+def test_csv_angles_are_degrees_and_load_factors_g0(tmp_path, flight):
+    """Every angle column is in degrees and says so; the Trajectory stays in radians."""
+    problem, traj = flight
+    df = pd.read_csv(save_result(traj, tmp_path / "t.csv", problem=problem), comment="#")
+    for name in ("gamma", "alpha", "flight_path_angle"):
+        assert f"{name} [deg]" in df.columns, name
+        assert f"{name} [rad]" not in df.columns
+        np.testing.assert_allclose(df[f"{name} [deg]"].to_numpy(), np.degrees(traj[name]),
+                                   rtol=1e-12, atol=1e-12, err_msg=name)
+    assert "q_alpha [Pa deg]" in df.columns
+    np.testing.assert_allclose(df["q_alpha [Pa deg]"].to_numpy(), np.degrees(traj["q_alpha"]),
+                               rtol=1e-12, atol=1e-9)
+    assert "load_factor [g0]" in df.columns and "load_factor_axial [g0]" in df.columns
+    np.testing.assert_allclose(df["load_factor [g0]"].to_numpy(), traj["load_factor"],
+                               rtol=1e-12)
+    assert traj["gamma"][0] == pytest.approx(math.pi / 2)  # inside: radians
 
 
 def test_json_is_strict_and_documented(flight, tmp_path):
     problem, traj = flight
     path = save_result(traj, tmp_path / "t.json", problem=problem)
     doc = json.loads(path.read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON {c}"))
-    assert doc["format"] == "ascent_opt.result" and doc["version"] == 1
-    assert doc["problem"]["limits"]["max_axial_load_factor"] == "inf"  # strict JSON
+    assert doc["format"] == "ascent_opt.result" and doc["version"] == 2
+    assert doc["definition"]["limits"]["max_axial_load_factor"] == "inf"  # strict JSON
+    assert doc["problem"] == "two_stage" and doc["nondimensional"] is False
     assert set(result_document(traj)) == set(doc)
-    assert result_document(traj)["problem"] is None  # a Trajectory alone has no problem
+    assert result_document(traj)["definition"] is None  # a Trajectory alone has no problem
+    assert result_document(traj)["problem"] is None
+    # angles in degrees, each unit stated
+    assert doc["units"]["final_flight_path_angle"] == "deg"
+    assert doc["final_flight_path_angle"] == pytest.approx(
+        math.degrees(traj["flight_path_angle"][-1]), rel=1e-12)
+    assert doc["units"]["gamma"] == "deg" and doc["units"]["alpha"] == "deg"
+    np.testing.assert_allclose(doc["flight"]["series"]["gamma"], np.degrees(traj["gamma"]),
+                               rtol=1e-12)
+    assert doc["units"]["max_load_factor"] == "g0" and doc["units"]["load_factor"] == "g0"
+    assert doc["units"]["path_limits"]["max_angle_of_attack"] == "deg"
+    assert doc["path_limits"]["max_angle_of_attack"]["limit"] == pytest.approx(
+        problem.limits.max_angle_of_attack)  # the problem's own number, deg
+
+
+def test_solution_nodes_are_saved_in_degrees(tmp_path, solution):
+    doc = json.loads(save_result(solution, tmp_path / "sol.json").read_text())
+    assert doc["kind"] == "solution" and doc["units"]["objective"] == "m/s"
+    node, phase = doc["flight"]["nodes"][-1], solution.phases[-1]
+    np.testing.assert_allclose(node["states"]["gamma"], np.degrees(phase.states["gamma"]),
+                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(node["outputs"]["alpha"], np.degrees(phase.outputs["alpha"]),
+                               rtol=1e-12, atol=1e-12)
+    assert doc["units"]["resim_final_error"]["gamma"] == "deg"
+    assert doc["resim_final_error"]["gamma"] == pytest.approx(
+        math.degrees(solution.resim_final_error["gamma"]), rel=1e-12, abs=1e-300)
+
+
+def test_the_one_encoder_writes_strict_json_with_null():
+    text = dumps({"nan": math.nan, "inf": np.float64(np.inf), "n": np.int64(3),
+                  "a": np.array([1.0, np.nan]), "t": (True, np.bool_(False))})
+    assert json.loads(text, parse_constant=lambda c: pytest.fail(f"non-JSON {c}")) == {
+        "nan": None, "inf": None, "n": 3, "a": [1.0, None], "t": [True, False]}
+
+
+def test_nonfinite_series_come_back_as_nan(tmp_path, flight):
+    problem, traj = flight
+    series = dict(traj.series)
+    series["gamma"] = np.where(traj.time > traj.time[-1] / 2, np.nan, traj["gamma"])
+    holed = dataclasses.replace(traj, series=series)
+    for suffix in (".json", ".csv"):
+        loaded = load_result(save_result(holed, tmp_path / f"holed{suffix}", problem=problem))
+        np.testing.assert_array_equal(np.isnan(loaded["gamma"]), np.isnan(series["gamma"]))
+        ok = ~np.isnan(series["gamma"])
+        np.testing.assert_allclose(loaded["gamma"][ok], series["gamma"][ok], rtol=1e-12)
+
+
+def test_a_summary_document_is_refused_by_name(tmp_path, capsys):
+    path = tmp_path / "summary.json"
+    assert main(["simulate", "two_stage", "--out", str(path)]) == 0
+    capsys.readouterr()
+    with pytest.raises(ValueError, match="holds no time series"):
+        load_result(path)
+
+
+def version_1_text(traj, problem):
+    """A version 1 file as the earlier writer wrote it: SI and radians, summary nested,
+    non-finite numbers as strings."""
+    def encode(v):
+        if isinstance(v, dict):
+            return {k: encode(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [encode(x) for x in v]
+        if isinstance(v, float) and not math.isfinite(v):
+            return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+        return v
+
+    b = traj.losses
+    doc = {"format": FORMAT, "version": 1, "kind": "trajectory", "model": traj.model,
+           "success": traj.success, "message": traj.message, "summary": traj.summary(),
+           "losses": {k: getattr(b, k) for k in ("ideal", "gravity", "drag", "steering",
+                                                 "rotation", "achieved")},
+           "phase_names": list(traj.phase_names),
+           "events": [{"name": e.name, "time": e.time} for e in traj.events],
+           "units": {"time": "s", "phase": "-", **series_units(traj)},
+           "time": traj.time.tolist(), "phase": traj.phase.tolist(),
+           "series": {k: v.tolist() for k, v in traj.series.items()}, "nodes": None,
+           "problem": to_dict(problem), "source": None}
+    return json.dumps(encode(doc))
+
+
+def test_version_1_files_still_load(tmp_path, flight):
+    problem, traj = flight
+    path = tmp_path / "old.json"
+    path.write_text(version_1_text(traj, problem))
+    loaded = load_result(path)
+    assert_same_flight(loaded, traj)
+    same_summary(loaded.summary(), traj.summary())
+    assert loaded.problem == problem
 
 
 def test_bad_paths_and_objects(tmp_path, flight):
