@@ -26,7 +26,7 @@ Trajectories and Aerodynamics", slide "Typical velocity loss due to drag during 
 
 import functools
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -36,6 +36,8 @@ from .losses import LossBudget
 from .optimize import Solution, solve
 from .phases import plan_phases
 from .problem import Guidance, Problem, parse_objective, to_dict
+from .results import SUMMARY_SERIES, objective_unit, surface_units
+from .signals import NONDIMENSIONAL, nondimensional, surface_unit
 from .simulate import model_for, simulate
 from .validation import ProblemError
 from .vehicle import Stage, Vehicle
@@ -44,30 +46,11 @@ FREE = "free steering"
 BEST_GRAVITY_TURN = "best gravity turn"
 HAND_PICKED = "hand-picked"
 
-#: Units of the numeric fields of a :class:`ComparisonRow` (SI; angles of the pitch-over in deg).
-ROW_UNITS = {
-    "objective": "objective unit",
-    "final_mass": "kg",
-    "final_speed": "m/s",
-    "final_time": "s",
-    "final_altitude": "m",
-    "final_flight_path_angle": "deg",
-    "losses": "m/s",
-    "max_q": "Pa",
-    "max_q_time": "s",
-    "max_q_altitude": "m",
-    "max_load_factor": "g0",
-    "max_load_factor_time": "s",
-    "max_load_factor_altitude": "m",
-    "max_axial_load_factor": "g0",
-    "pitchover_speed": "m/s",
-    "pitchover_angle": "deg",
-}
-
-
 @dataclass(frozen=True)
 class ComparisonRow:
-    """One solved candidate (one column of :meth:`Comparison.table`), SI units.
+    """One solved candidate (one column of :meth:`Comparison.table`), in surface units:
+    SI, angles in deg, load factors in g0, as :data:`ROW_UNITS` says (the units of
+    ``solve --json``, :func:`ascent_opt.results.surface_units`).
 
     The numbers are the optimizer's: states at the nodes, loss integrals by the
     transcription's quadrature, peaks over the collocation points (where the path
@@ -114,9 +97,19 @@ class ComparisonRow:
                    sol.pitchover_speed, sol.pitchover_angle, sol)
 
     def to_dict(self):
-        """Plain dict of every field but ``solution`` (JSON-ready apart from NaN)."""
+        """Plain dict of every field but ``solution``, in the units of :data:`ROW_UNITS`
+        (JSON-ready apart from NaN, which :func:`ascent_opt.results.dumps` writes as null)."""
         return {k: (dict(v) if isinstance(v, dict) else v) for k, v in self.__dict__.items()
                 if k != "solution"}
+
+
+#: Units of the numeric fields of a :class:`ComparisonRow` (``objective``: the unit of
+#: the objective quantity, see :meth:`Comparison.units`): the surface units of the summary
+#: entries of the same name, from the one units table
+#: (:func:`ascent_opt.results.surface_units`).
+ROW_UNITS = {"objective": "objective unit",
+             **{f.name: surface_units()[f.name] for f in fields(ComparisonRow)
+                if f.name in SUMMARY_SERIES or f.name == "pitchover_angle"}}
 
 
 def _peak(sol, name):
@@ -162,15 +155,27 @@ class Comparison:
     def labels(self):
         return tuple(r.label for r in self.rows)
 
+    def units(self):
+        """``{field: unit}`` of the rows: :data:`ROW_UNITS` for this problem (the objective's
+        unit; ``"nondimensional"`` lengths, speeds and times for a nondimensional problem)."""
+        nd = nondimensional(self.problem)
+        out = {"objective": surface_unit("objective", objective_unit(self.problem.objective),
+                                         nondimensional=nd)[0]}
+        signals = surface_units(self.problem.model, nondimensional=nd)
+        out.update({k: signals[k] for k in ROW_UNITS if k != "objective"})
+        return out
+
     def table(self):
-        """A side-by-side text table: one column per candidate, display units (kPa, km, deg).
+        """A side-by-side text table: one column per candidate, display units (kPa, km, deg;
+        a nondimensional problem's plain numbers say so in the row names).
 
         A candidate that is not verified is headed ``<label> FAILED`` (IPOPT did not
         converge: its last iterate) or ``<label> INACCURATE`` (its re-flight misses); the
         reasons are printed under the table.
         """
         heads = [r.label if r.success else f"{r.label} {r.outcome.upper()}" for r in self.rows]
-        lines = [(name, [fmt(r) for r in self.rows]) for name, fmt in _TABLE_LINES]
+        lines = [(name, [fmt(r) for r in self.rows])
+                 for name, fmt in _table_lines(self.units(), nondimensional(self.problem))]
         w0 = max(len(name) for name, _ in lines)
         widths = [max(len(h), *(len(cells[i]) for _, cells in lines), 10)
                   for i, h in enumerate(heads)]
@@ -188,15 +193,17 @@ class Comparison:
         return "\n".join(out)
 
     def to_dict(self):
-        """Plain dict: problem name, method, success, ``rows`` (SI), units and the problem."""
+        """Plain dict: problem name, method, success, ``rows`` and their ``units`` (the
+        units of ``solve --json``: SI, angles in deg, load factors in g0), the problem."""
         return {
             "problem": self.problem.name,
             "description": self.problem.description,
             "objective_name": self.problem.objective,
             "method": method_text(self.method),
             "success": self.success,
+            "nondimensional": nondimensional(self.problem),
             "rows": [r.to_dict() for r in self.rows],
-            "units": ROW_UNITS,
+            "units": self.units(),
             "definition": to_dict(self.problem),
         }
 
@@ -210,33 +217,62 @@ def _num(x, fmt, scale=1.0):
     return text
 
 
+#: Rows of :meth:`Comparison.table`: ``(text, field or losses.<term>, number format)``;
+#: the unit in the row name is the field's display unit (:func:`surface_unit`).
 _TABLE_LINES = (
-    ("verdict", lambda r: r.outcome),
-    ("objective", lambda r: _num(r.objective, ".6g")),
-    ("final mass [kg]", lambda r: _num(r.final_mass, ".1f")),
-    ("final speed [m/s]", lambda r: _num(r.final_speed, ".1f")),
-    ("final time [s]", lambda r: _num(r.final_time, ".2f")),
-    ("final altitude [km]", lambda r: _num(r.final_altitude, ".3f", 1e-3)),
-    ("final flight-path angle [deg]", lambda r: _num(r.final_flight_path_angle, ".3f")),
-    ("ideal delta-V [m/s]", lambda r: _num(r.losses["ideal"], ".1f")),
-    ("gravity loss [m/s]", lambda r: _num(r.losses["gravity"], ".1f")),
-    ("drag loss [m/s]", lambda r: _num(r.losses["drag"], ".1f")),
-    ("steering loss [m/s]", lambda r: _num(r.losses["steering"], ".1f")),
-    ("Earth rotation [m/s]", lambda r: _num(r.losses["rotation"], "+.1f")),
-    ("total loss [m/s]", lambda r: _num(r.losses["total_loss"], ".1f")),
-    ("max q [kPa]", lambda r: _num(r.max_q, ".2f", 1e-3)),
-    ("  at time [s]", lambda r: _num(r.max_q_time, ".1f")),
-    ("  at altitude [km]", lambda r: _num(r.max_q_altitude, ".2f", 1e-3)),
-    ("max load factor [g0]", lambda r: _num(r.max_load_factor, ".3f")),
-    ("  at time [s]", lambda r: _num(r.max_load_factor_time, ".1f")),
-    ("  at altitude [km]", lambda r: _num(r.max_load_factor_altitude, ".2f", 1e-3)),
-    ("max axial load factor [g0]", lambda r: _num(r.max_axial_load_factor, ".3f")),
-    ("pitch-over speed [m/s]", lambda r: _num(r.pitchover_speed, ".2f")),
-    ("pitch-over angle [deg]", lambda r: _num(r.pitchover_angle, ".3f")),
+    ("verdict", "outcome", None),
+    ("objective", "objective", ".6g"),
+    ("final mass", "final_mass", ".1f"),
+    ("final speed", "final_speed", ".1f"),
+    ("final time", "final_time", ".2f"),
+    ("final altitude", "final_altitude", ".3f"),
+    ("final flight-path angle", "final_flight_path_angle", ".3f"),
+    ("ideal delta-V", "losses.ideal", ".1f"),
+    ("gravity loss", "losses.gravity", ".1f"),
+    ("drag loss", "losses.drag", ".1f"),
+    ("steering loss", "losses.steering", ".1f"),
+    ("Earth rotation", "losses.rotation", "+.1f"),
+    ("total loss", "losses.total_loss", ".1f"),
+    ("max q", "max_q", ".2f"),
+    ("  at time", "max_q_time", ".1f"),
+    ("  at altitude", "max_q_altitude", ".2f"),
+    ("max load factor", "max_load_factor", ".3f"),
+    ("  at time", "max_load_factor_time", ".1f"),
+    ("  at altitude", "max_load_factor_altitude", ".2f"),
+    ("max axial load factor", "max_axial_load_factor", ".3f"),
+    ("pitch-over speed", "pitchover_speed", ".2f"),
+    ("pitch-over angle", "pitchover_angle", ".3f"),
 )
 
-#: Row names of :meth:`Comparison.table`, top to bottom.
-TABLE_ROWS = tuple(name for name, _ in _TABLE_LINES)
+
+def _table_lines(units, nd=False):
+    """``[(row name, cell of a row)]`` of the table, the row's ``units`` shown in display
+    units (km, kPa), or as plain numbers marked ``(nondimensional)``."""
+    out = []
+    for text, key, fmt in _TABLE_LINES:
+        name, _, term = key.partition(".")
+        scale = 1.0
+        if fmt is None or name == "objective":
+            row = text
+        else:
+            unit, scale = surface_unit(name, units[name], display=True, nondimensional=nd)
+            if unit.startswith(NONDIMENSIONAL):
+                row = f"{text} ({unit})"
+                fmt = fmt[:1].replace(".", "") + ".6g"
+            else:
+                row = f"{text} [{unit}]"
+
+        def cell(r, name=name, term=term, fmt=fmt, scale=scale):
+            value = getattr(r, name)
+            value = value[term] if term else value
+            return value if fmt is None else _num(value, fmt, scale)
+
+        out.append((row, cell))
+    return out
+
+
+#: Row names of :meth:`Comparison.table`, top to bottom (a dimensional problem).
+TABLE_ROWS = tuple(name for name, _ in _table_lines(ROW_UNITS))
 
 
 def hand_picked_problem(problem: Problem, hand_picked) -> Problem:

@@ -161,8 +161,45 @@ def test_to_dict_is_strict_json(result, problem):
     assert [r["label"] for r in doc["rows"]] == list(result.labels)
     assert doc["rows"][0]["losses"]["total_loss"] == result.rows[0].losses["total_loss"]
     assert doc["units"]["max_q"] == "Pa"
+    assert doc["units"]["final_flight_path_angle"] == "deg"
+    assert doc["units"]["max_load_factor"] == "g0" and doc["units"]["objective"] == "m/s"
+    assert doc["nondimensional"] is False
     assert doc["definition"]["limits"]["max_dynamic_pressure"] == 40000.0
     assert "solution" not in doc["rows"][0]
+
+
+def test_compare_json_and_solve_json_share_units(result, problem):
+    """``compare --json`` and ``solve --json`` give the same quantity in the same unit and
+    the same number: both documents built from the free-steering solution."""
+    from ascent_opt.cli import comparison_document, result_document
+
+    compared = comparison_document(result)
+    solved = result_document(problem, result[FREE].solution)
+    shared = set(compared["units"]) & set(solved["units"])
+    assert {"final_flight_path_angle", "max_load_factor", "max_q", "final_altitude",
+            "objective", "losses", "pitchover_angle"} <= shared
+    for key in shared:
+        assert compared["units"][key] == solved["units"][key], key
+    row = compared["rows"][0]
+    for key in ("final_flight_path_angle", "final_altitude", "final_speed", "objective"):
+        assert row[key] == pytest.approx(solved[key], rel=1e-12, abs=1e-12), key
+    best = comparison_document(result)["rows"][1]
+    assert best["pitchover_angle"] == pytest.approx(
+        result_document(problem, result[BEST_GRAVITY_TURN].solution)["pitchover_angle"])
+
+
+def test_table_units_come_from_the_units_table(result):
+    """Each row name carries the display unit of its field (deg, g0, km, kPa)."""
+    from ascent_opt.compare import ROW_UNITS
+    from ascent_opt.results import surface_units
+
+    units = surface_units()
+    for key in ROW_UNITS:
+        if key != "objective":
+            assert ROW_UNITS[key] == units[key], key
+    assert ROW_UNITS["final_flight_path_angle"] == "deg"
+    assert ROW_UNITS["max_load_factor"] == ROW_UNITS["max_axial_load_factor"] == "g0"
+    assert "final flight-path angle [deg]" in TABLE_ROWS and "max q [kPa]" in TABLE_ROWS
 
 
 def test_a_failed_candidate_is_marked(result, problem):
@@ -244,8 +281,14 @@ def test_cli_compare_json_csv_and_plot(tmp_path, capsys):
     assert totals[0] < totals[1] < totals[2]
     assert doc["source"].endswith("ascent200.toml")
     lines = out.read_text().splitlines()
-    assert lines[0].startswith("label,steering,success,outcome,status,objective,final_mass [kg]")
+    assert lines[0].startswith("label,steering,success,outcome,status,objective [m/s],"
+                               "final_mass [kg]")
     assert "loss_total_loss [m/s]" in lines[0] and len(lines) == 4
+    # the units of compare --json in the CSV header: angles in deg, load factors in g0
+    header = lines[0].split(",")
+    for key in ("final_flight_path_angle", "pitchover_angle", "max_load_factor", "max_q"):
+        assert f"{key} [{doc['units'][key]}]" in header, key
+    assert "final_flight_path_angle [deg]" in header and "max_load_factor [g0]" in header
     assert lines[3].startswith("hand-picked,gravity_turn,True,")
     assert plot.read_bytes().startswith(b"\x89PNG") and plot.stat().st_size > 50_000
 
