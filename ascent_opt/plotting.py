@@ -7,8 +7,10 @@ pyplot: no global figure, no ``plt.show()``; save with ``fig.savefig(path)`` or 
 Jupyter display the returned Figure.
 
 Axis labels and units come from the model's signal tables
-(:mod:`ascent_opt.dynamics`: ``Model.states``, ``controls``, ``outputs``), shown in
-display units (deg for rad, kPa for Pa, km for altitude and range, g0 for load factors).
+(:mod:`ascent_opt.dynamics`: ``Model.states``, ``controls``, ``outputs``), shown through
+the one rule of every surface, :func:`ascent_opt.signals.surface_unit` with
+``display=True``: deg for rad, g0 for load factors, kPa for Pa, km for lengths, t for
+large masses; a nondimensional problem's axes say "nondimensional".
 
 A :class:`~ascent_opt.optimize.Solution` is drawn as its CVODES re-flight (line) with
 the collocation points as markers: the markers are what IPOPT saw, the line is what
@@ -17,7 +19,7 @@ the vehicle would fly with the optimal controls.
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from matplotlib import rc_context
@@ -27,8 +29,8 @@ from matplotlib.transforms import blended_transform_factory
 
 from .losses import LOSS_SERIES, LossBudget
 from .pathlimits import active
-from .results import series_signals
-from .signals import Signal
+from .results import EXTRA_SIGNALS, series_signals
+from .signals import Signal, nondimensional, surface_unit, unit_text
 from .trajectory import Trajectory
 
 #: rc settings of every figure made here (applied while drawing, never globally).
@@ -46,10 +48,7 @@ STYLE = {
     "axes.spines.right": False,
 }
 
-_EXTRA_SIGNALS = (Signal("time", "s", "time"), Signal("pitch", "rad", "pitch attitude"))
 _ALPHA_MIN_SPEED = 1.0  # m/s: below this air speed the angle of attack is not drawn
-_KM = {"h", "altitude", "range", "radius", "rx", "ry", "rz"}
-_LOAD = {"load_factor", "load_factor_axial"}
 _EVENT_TEXT = {"pitchover": "pitch-over", "burnout": "burn-out", "staging": "staging",
                "stop_altitude": "stop altitude", "ground_impact": "impact"}
 
@@ -58,42 +57,38 @@ _EVENT_TEXT = {"pitchover": "pitch-over", "burnout": "burn-out", "staging": "sta
 
 
 def signals(kind="flat"):
-    """Every named series of a ``kind`` (flat or round) flight as ``{name: Signal}``.
+    """Every named series of a ``kind`` (flat, cartesian or round) flight as ``{name: Signal}``.
 
     The model's tables (:func:`ascent_opt.results.series_signals`: controls, states,
-    outputs, loss integrals) plus time and the pitch attitude.
+    outputs, loss integrals) plus time, speed and the pitch attitude.
     """
     table = series_signals(kind)
-    table.update({s.name: s for s in _EXTRA_SIGNALS})
+    for s in EXTRA_SIGNALS:
+        table.setdefault(s.name, s)
     return table
 
 
-def display_unit(name, unit, values=None):
-    """``(display unit, factor)``: SI value times factor is the plotted value."""
-    if unit == "rad":
-        return "deg", 180.0 / math.pi
-    if unit == "Pa":
-        return "kPa", 1e-3
-    if name in _KM:
-        return "km", 1e-3
-    if name in _LOAD:
-        return "g0", 1.0
-    if unit == "kg" and values is not None and np.nanmax(np.abs(values)) >= 1e4:
-        return "t", 1e-3
-    return unit, 1.0
+def display_unit(name, unit, values=None, nondimensional=False):
+    """``(display unit, factor)``: SI value times factor is the plotted value
+    (:func:`ascent_opt.signals.surface_unit` with ``display=True``)."""
+    return surface_unit(name, unit, display=True, nondimensional=nondimensional, values=values)
 
 
-def axis_label(name, kind="flat", values=None):
-    """``"Label [unit]"`` of a series, from the signal table, in display units."""
+def axis_label(name, kind="flat", values=None, nondimensional=False):
+    """``"Label [unit]"`` of a series, from the signal table, in display units
+    (``"Altitude (nondimensional)"`` for a nondimensional problem)."""
     sig = signals(kind).get(name, Signal(name, "", name.replace("_", " ")))
-    unit, _ = display_unit(name, sig.unit, values)
+    unit, _ = display_unit(name, sig.unit, values, nondimensional)
     text = sig.label[:1].upper() + sig.label[1:]
-    return f"{text} [{unit}]" if unit and unit != "-" else text
+    shown = unit_text(unit)
+    if not shown:
+        return text
+    return f"{text} {shown}" if shown.startswith("(") else f"{text} [{shown}]"
 
 
-def _factor(name, kind, values=None):
+def _factor(name, kind, values=None, nondimensional=False):
     sig = signals(kind).get(name)
-    return display_unit(name, sig.unit if sig else "", values)[1]
+    return display_unit(name, sig.unit if sig else "", values, nondimensional)[1]
 
 
 # ---------------------------------------------------------------- what to draw
@@ -107,13 +102,19 @@ class _Flight:
     traj: object  # Trajectory or None
     solution: object  # Solution or None
     kind: str
+    given_problem: object = None  # the problem a caller named for a bare Trajectory
 
     @property
     def problem(self):
         if self.solution is not None:
             return self.solution.problem
         p = getattr(self.traj, "problem", None)
-        return p if hasattr(p, "limits") else None
+        return p if hasattr(p, "limits") else self.given_problem
+
+    @property
+    def nondimensional(self):
+        """Whether the flight's problem is nondimensional (plain numbers on the axes)."""
+        return nondimensional(self.problem) if self.problem is not None else False
 
     def line(self, name):
         """``(time, values)`` of the flown line, SI; None when not available."""
@@ -263,7 +264,7 @@ def _draw(ax, fl, name, color, label=None, factor=None, nodes=True, **style):
     if got is None:
         return None
     t, v = got
-    f = factor if factor is not None else _factor(name, fl.kind, v)
+    f = factor if factor is not None else _factor(name, fl.kind, v, fl.nondimensional)
     kw = {"color": color, "label": label, **style}
     (line,) = ax.plot(t, np.asarray(v) * f, **kw)
     if nodes and fl.solution is not None and fl.traj is not None:
@@ -320,7 +321,8 @@ def _limit(ax, value, factor, text, color="C3"):
 # ---------------------------------------------------------------- dashboard
 
 
-def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsize=None):
+def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsize=None,
+              problem=None):
     """A report figure of one or more flights: eight panels (nine with ``losses``).
 
     Parameters
@@ -336,6 +338,9 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
         Add a velocity-loss bar chart (:func:`plot_losses`) as a last, full-width row.
     title : str, optional
         Figure title (default: the problem name, when known).
+    problem : Problem, optional
+        The problem of items that do not carry one (a simulated Trajectory): its limits
+        and whether its axes are nondimensional (:func:`ascent_opt.signals.nondimensional`).
 
     Panels: altitude vs downrange distance; speed; flight-path angle gamma and pitch
     attitude theta = gamma + alpha; angle of attack; dynamic pressure q with q_max;
@@ -349,6 +354,8 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
     flights = _flights(items, labels)
     if not flights:
         raise ValueError("dashboard: give at least one Trajectory or Solution")
+    if problem is not None:
+        flights = [replace(fl, given_problem=problem) for fl in flights]
     problem = next((fl.problem for fl in flights if fl.problem is not None), None)
     limits = limits if limits is not None else (problem.limits if problem else None)
     kind = flights[0].kind
@@ -361,6 +368,8 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
         time_axes = [ax_speed] + [fig.add_subplot(gs[r, c], sharex=ax_speed)
                                   for r, c in ((1, 0), (1, 1), (2, 0), (2, 1), (3, 0), (3, 1))]
         _, ax_gamma, ax_alpha, ax_q, ax_n, ax_m, ax_eta = time_axes
+        nd = flights[0].nondimensional
+        mass_unit, mass_factor = _mass_unit(flights, nd)
         t_end = 0.0
         for i, fl in enumerate(flights):
             c = _color(i)
@@ -373,7 +382,7 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
             _draw(ax_n, fl, "load_factor", c)
             if limits is not None and math.isfinite(limits.max_axial_load_factor):
                 _draw(ax_n, fl, "load_factor_axial", c, ls="--", lw=1.1, nodes=False)
-            _draw(ax_m, fl, "m", c, factor=_mass_factor(flights))
+            _draw(ax_m, fl, "m", c, factor=mass_factor)
             _draw(ax_eta, fl, "throttle", c)
             for ax in time_axes:
                 _mark_boundaries(ax, fl, c)
@@ -388,17 +397,19 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
         ax_q.set_title("Dynamic pressure")
         ax_m.set_title("Mass")
         ax_eta.set_title("Throttle")
-        ax_speed.set_ylabel(axis_label("speed" if kind == "round" else "V", kind))
-        ax_gamma.set_ylabel("Angle [deg]")
-        ax_alpha.set_ylabel(axis_label("alpha", kind))
-        ax_q.set_ylabel(axis_label("dynamic_pressure", kind))
-        ax_n.set_ylabel("Load factor [g0]")
-        mass_unit = "t" if _mass_factor(flights) == 1e-3 else "kg"
-        ax_m.set_ylabel(f"{signals(kind)['m'].label.capitalize()} [{mass_unit}]")
+        ax_speed.set_ylabel(axis_label("speed" if kind == "round" else "V", kind,
+                                       nondimensional=nd))
+        ax_gamma.set_ylabel(f"Angle [{display_unit('flight_path_angle', 'rad')[0]}]")
+        ax_alpha.set_ylabel(axis_label("alpha", kind, nondimensional=nd))
+        ax_q.set_ylabel(axis_label("dynamic_pressure", kind, nondimensional=nd))
+        ax_n.set_ylabel(f"Load factor [{display_unit('load_factor', '-')[0]}]")
+        ax_m.set_ylabel(f"{signals(kind)['m'].label.capitalize()} [{mass_unit}]"
+                        if not mass_unit.startswith("nondim") else
+                        f"{signals(kind)['m'].label.capitalize()} ({mass_unit})")
         ax_eta.set_ylabel(axis_label("throttle", kind))
         ax_eta.set_ylim(-0.05, 1.08)
         for ax in (ax_m, ax_eta):
-            ax.set_xlabel(axis_label("time", kind))
+            ax.set_xlabel(axis_label("time", kind, nondimensional=nd))
         ax_speed.set_xlim(0.0, t_end * 1.01 if t_end > 0 else 1.0)
         ax_q.set_ylim(bottom=0.0)
         ax_n.set_ylim(bottom=0.0)
@@ -416,8 +427,10 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
         for pl in active(limits) if limits is not None else ():
             if pl.output in panels:
                 value = pl.value(limits)
-                _limit(panels[pl.output], value, 1.0 / pl.per_unit,
-                       f"{pl.short} = {value / pl.per_unit:g} {pl.unit}",
+                unit, f = display_unit(pl.output, signals(kind)[pl.output].unit,
+                                       nondimensional=nd)
+                _limit(panels[pl.output], value, f,
+                       f"{pl.short} = {value * f:g} {unit_text(unit)}".rstrip(),
                        color="C1" if pl.output == "load_factor_axial" else "C3")
         for ax in (ax_q, ax_n):  # keep the limit lines and their labels inside
             tops = [ax.get_ylim()[1]] + [max(line.get_ydata()) for line in ax.get_lines()
@@ -445,27 +458,30 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
     return fig
 
 
-def _mass_factor(flights):
+def _mass_unit(flights, nd=False):
+    """``(unit, factor)`` of the mass panel: t when a flight reaches 10 t, else kg."""
     peak = max(float(np.nanmax(fl.line("m")[1])) for fl in flights)
-    return 1e-3 if peak >= 1e4 else 1.0
+    return display_unit("m", "kg", values=[peak], nondimensional=nd)
 
 
 def _path(ax, fl, color, label=None):
     """Altitude against downrange distance (flat), else against time."""
     got_r = fl.line("range")
     got_h = fl.line("altitude")
+    nd = fl.nondimensional
+    fr, fh = (_factor(n, fl.kind, nondimensional=nd) for n in ("range", "altitude"))
     if got_r is not None and got_h is not None:
-        ax.plot(got_r[1] * 1e-3, got_h[1] * 1e-3, color=color, label=label)
+        ax.plot(got_r[1] * fr, got_h[1] * fh, color=color, label=label)
         if fl.solution is not None and fl.traj is not None:
             r, h = fl.nodes("range"), fl.nodes("altitude")
             if r is not None and h is not None:
-                ax.plot(r[1] * 1e-3, h[1] * 1e-3, "o", color=color, ms=2.6, mfc="white",
+                ax.plot(r[1] * fr, h[1] * fh, "o", color=color, ms=2.6, mfc="white",
                         mew=0.8, alpha=0.9)
-        ax.set_xlabel(axis_label("range", fl.kind))
+        ax.set_xlabel(axis_label("range", fl.kind, nondimensional=nd))
     else:
         _draw(ax, fl, "altitude", color, label=label)
-        ax.set_xlabel(axis_label("time", fl.kind))
-    ax.set_ylabel(axis_label("altitude", fl.kind))
+        ax.set_xlabel(axis_label("time", fl.kind, nondimensional=nd))
+    ax.set_ylabel(axis_label("altitude", fl.kind, nondimensional=nd))
     ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
     ax.set_xlim(left=min(0.0, ax.get_xlim()[0]))
 
@@ -542,8 +558,9 @@ def _history(items, labels, ax, name, title, ylabel=None, **style):
         if flights:
             _annotate_boundaries(ax, flights)
         kind = flights[0].kind if flights else "flat"
-        ax.set_xlabel(axis_label("time", kind))
-        ax.set_ylabel(ylabel or axis_label(name, kind))
+        nd = flights[0].nondimensional if flights else False
+        ax.set_xlabel(axis_label("time", kind, nondimensional=nd))
+        ax.set_ylabel(ylabel or axis_label(name, kind, nondimensional=nd))
         ax.set_title(title)
         ax.set_xlim(left=0.0)
         if flights:
@@ -559,7 +576,7 @@ def plot_velocity_history(*items, labels=None, ax=None, ideal=False, **style):
     rocket alone"); the gap to the solid line is the accumulated gravity, drag and steering
     loss.
     """
-    ax = _history(items, labels, ax, "speed", "Speed", axis_label("V"), **style)
+    ax = _history(items, labels, ax, "speed", "Speed", **style)
     if ideal:
         with rc_context(STYLE):
             for i, fl in enumerate(_flights(items, labels)):

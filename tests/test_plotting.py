@@ -93,6 +93,35 @@ def test_signal_labels_carry_display_units():
     assert {"speed", "radius"} <= set(signals("round"))
 
 
+def test_display_units_are_the_surface_units():
+    """Plots use the one units rule of every surface: deg for rad, g0 for load factors,
+    and for reading km and kPa; a nondimensional problem's axes say so."""
+    from ascent_opt.plotting import display_unit
+    from ascent_opt.signals import surface_unit
+
+    for name, unit in (("gamma", "rad"), ("load_factor", "-"), ("altitude", "m"),
+                       ("dynamic_pressure", "Pa"), ("q_alpha", "Pa rad"), ("V", "m/s")):
+        assert display_unit(name, unit) == surface_unit(name, unit, display=True)
+    assert display_unit("q_alpha", "Pa rad") == ("kPa deg", pytest.approx(180 / math.pi / 1e3))
+    assert axis_label("altitude", nondimensional=True) == "Altitude (nondimensional)"
+    assert axis_label("gamma", nondimensional=True) == "Flight-path angle [deg]"
+    assert axis_label("load_factor", nondimensional=True) == "Total load factor [g0]"
+
+
+def test_dashboard_of_a_nondimensional_problem():
+    problem = load_problem("goddard_cops")
+    traj = simulate(problem)
+    for fig in (dashboard(traj, problem=problem),
+                dashboard(solve(problem, HermiteSimpson(20)))):
+        labels = [a.get_ylabel() for a in fig.axes] + [a.get_xlabel() for a in fig.axes]
+        assert "Altitude (nondimensional)" in labels and "Time (nondimensional)" in labels
+        assert not any("[km]" in t or "[m/s]" in t or "[kPa]" in t for t in labels), labels
+    path = fig.axes[0]  # altitude against downrange distance
+    assert path.get_ylabel() == "Altitude (nondimensional)"
+    h = path.get_lines()[0].get_ydata()
+    assert np.nanmax(h) == pytest.approx(0.01283, rel=2e-2)  # plain numbers, not / 1000
+
+
 def test_dashboard_of_a_trajectory(two_stage):
     problem, traj = two_stage
     fig = dashboard(traj, labels=["simulated"], limits=problem.limits, title="two_stage")
