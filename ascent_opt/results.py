@@ -277,11 +277,11 @@ def result_document(obj, problem=None, source=None, series=True):
     ``closure_error``; a Solution adds ``objective``, ``outcome``, ``status``, timings
     and the re-flight's check); ``path_limits`` (each limit in force against what was
     flown, for a solve its re-flight: limit, peak, time, relative excess; None without
-    a problem or a flight), ``units``,
-    ``definition`` (the problem as a nested dict, infinite limits as ``"inf"``) and, with
-    ``series``, ``flight``: the flown line (a Solution's CVODES re-flight) with its
-    ``losses``, ``phase_names``, ``events``, ``time`` (s), ``phase``, ``series`` and
-    ``nodes`` (a Solution's collocation nodes per phase, else None).
+    a problem or a flight), ``units``, ``definition`` (the problem as a nested dict,
+    infinite limits as ``"inf"``) and, with ``series``, ``flight``: the flown line (a
+    Solution's CVODES re-flight) with its ``losses``, ``phase_names``, ``events``,
+    ``time`` (s), ``phase``, ``series`` and ``nodes`` (a Solution's collocation nodes per
+    phase, else None).
 
     ``problem`` is needed for a Trajectory (which does not carry its problem); a
     Solution brings its own.
