@@ -2,16 +2,12 @@
 
 The problem (:class:`~ascent_opt.problem.Problem`) says *what*; a transcription
 (:class:`~ascent_opt.transcription.HermiteSimpson` or
-:class:`~ascent_opt.transcription.Radau`) says *how*. The phases follow the
-flight: an optional vertical rise ending at the pitch-over speed V_po (a
-static parameter), the pitch-over kick delta (static parameter, gravity-turn
-mode), one burn per stage (the last one ending on the target), coasts between
-stages. Within a phase the decision variables are the states at the nodes (a
-vertical phase holds gamma, and range when flying straight up, as constants), the
-throttle (when the stage can throttle) and, in free steering, the thrust angle.
-
-Every quantity IPOPT sees is scaled to order one here, from physical
-references and the simulated initial guess; the user never sees a scale.
+:class:`~ascent_opt.transcription.Radau`) says *how*. :mod:`ascent_opt.nlp` assembles
+the NLP; this module solves it (IPOPT, its options checked, Ctrl-C honoured), reads the
+solution back (states, controls, loss budget, LGR costates), names what is violated when
+it fails (an elastic re-solve), and has the solution re-flown and verified
+(:mod:`ascent_opt.reflight`, :mod:`ascent_opt.verify`), refining the mesh until it is
+(:mod:`ascent_opt.refine`).
 """
 
 import contextlib
@@ -23,7 +19,7 @@ import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from functools import lru_cache
 
 import casadi as ca
@@ -32,14 +28,14 @@ import numpy as np
 from . import points, reflight
 from . import simulate as sim
 from .dynamics import LOSS_RATES
-from .earth import launch_azimuth
+from .nlp import build, default_method, per_phase
+from .nlp import guess as cut_guess
 from .pathlimits import active
 from .phases import PhasePlan, plan_phases
-from .problem import STEERING, Problem, parse_objective
+from .problem import STEERING, Problem
 from .refine import refine_until_verified, solution_trajectory
 from .signals import names
 from .solution import PhaseResult, Solution, SolveError
-from .targets import final_conditions
 from .transcription import HermiteSimpson, Radau, Transcription, Trapezoidal
 from .validation import ProblemError
 from .verify import Verdict, failed, verify
@@ -48,392 +44,6 @@ from .verify import Verdict, failed, verify
 #: problems where the monotone one takes 21-108, depending on the initial guess.
 DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes",
                  "mu_strategy": "adaptive"}
-
-
-# ---------------------------------------------------------------- NLP assembly
-
-
-class _Vars:
-    """Decision variables (MX), scaled: physical = scale * z (internal)."""
-
-    def __init__(self):
-        self.z, self.lb, self.ub, self.x0, self.s = [], [], [], [], []
-
-    def add(self, shape, lb, ub, x0, scale):
-        """New variables of ``shape``; bounds, guess and scale broadcast to it."""
-        n = int(np.prod(shape))
-        z = ca.MX.sym(f"z{len(self.z)}", *shape)
-        scale = _fit(scale, shape)
-        for arr, val in ((self.lb, lb), (self.ub, ub), (self.x0, x0)):
-            arr.append((_fit(val, shape) / scale).ravel(order="F"))
-        self.z.append(ca.vec(z))
-        self.s.append(scale.ravel(order="F"))
-        return ca.DM(scale) * z if n > 1 else float(scale.ravel()[0]) * z
-
-    def vector(self):
-        return (ca.vertcat(*self.z), np.concatenate(self.lb), np.concatenate(self.ub),
-                np.concatenate(self.x0))
-
-
-def _fit(value, shape):
-    """``value`` broadcast to ``shape`` (numpy rules: per-row values come as a column)."""
-    return np.broadcast_to(np.asarray(value, dtype=float), shape)
-
-
-class _Cons:
-    """Constraints with bounds and a name per block, for diagnosis (internal)."""
-
-    def __init__(self):
-        self.g, self.lb, self.ub, self.blocks = [], [], [], []
-        self.n = 0
-
-    def add(self, name, expr, lb, ub, scale=1.0, times=None, unit=""):
-        expr = ca.vec(expr)
-        n = expr.numel()
-        self.g.append(expr)
-        self.lb.append(np.broadcast_to(np.asarray(lb, float), (n,)).copy())
-        self.ub.append(np.broadcast_to(np.asarray(ub, float), (n,)).copy())
-        self.blocks.append((name, slice(self.n, self.n + n), scale, times, unit))
-        self.n += n
-
-
-@dataclass
-class _Built:
-    nlp: dict
-    lbx: np.ndarray
-    ubx: np.ndarray
-    x0: np.ndarray
-    lbg: np.ndarray
-    ubg: np.ndarray
-    cons: _Cons
-    extract: ca.Function
-    extract_names: list
-    obj_scale: float
-    obj_sign: float
-    defect_blocks: list  # (phase index, slice into g, state scale, collocated state rows)
-    weights: list  # per phase: quadrature weights of the points over tau in [0, 1]
-    slacks: list = field(default_factory=list)  # elastic builds only
-
-
-def _guess(problem, plan, steering, traj=None):
-    """A trajectory cut into the phases of ``plan``: ``(traj, [(t, indices)], t_pitchover)``.
-
-    By default the trajectory is the problem's gravity turn, simulated.
-    """
-    if traj is None:
-        traj = _guess_flight(problem, plan, steering)
-    return _cut(traj, plan)
-
-
-def _guess_flight(problem, plan, steering):
-    g = problem.guidance
-    program = "vertical" if steering == "vertical" else "gravity_turn"
-    speed = g.pitchover_speed
-    if not any(p.ends_at_pitchover for p in plan):
-        speed = problem.initial.speed  # no rise phase: turn at once
-    lo, hi = problem.pitchover_speed_bounds
-    if any(p.ends_at_pitchover for p in plan):
-        speed = min(max(speed, lo, problem.initial.speed + 1e-3), hi)
-    if not sim.model_for(problem).gravity_turn:  # the NLP has no rise: the guess has one
-        speed = g.pitchover_speed
-    if problem.target.inclination is not None:  # fly the guess toward the target plane
-        az = launch_azimuth(problem.site.latitude, problem.target.inclination)
-        problem = problem.replace(site=replace(problem.site, azimuth=az))
-    return sim.simulate(problem, replace(g, program=program, pitchover_speed=speed))
-
-
-def _cut(traj, plan):
-    t_po = traj.event_time("pitchover")
-    burnouts = [e.time for e in traj.events if e.name == "burnout"]
-    out, t = [], 0.0
-    for ph in plan:
-        if ph.ends_at_pitchover:
-            t1 = t_po if t_po is not None else 1.0
-        elif ph.ends_at:
-            t1 = _first_time(traj, *ph.ends_at)
-        elif ph.coast:
-            t1 = t + ph.duration
-        else:
-            t1 = burnouts[ph.stage] if ph.stage < len(burnouts) else traj.time[-1]
-        t1 = max(t1, t + 1e-3 * max(traj.time[-1], 1e-9))
-        out.append(_window(traj, t, t1))
-        t = t1
-    return traj, out, t_po
-
-
-def _first_time(traj, kind, value):
-    """First time the flown ``traj`` reaches a speed or an altitude (its end if never)."""
-    series = traj[traj_speed(traj)] if kind == "speed" else traj["altitude"]
-    k = np.flatnonzero(np.asarray(series) >= value)
-    return float(traj.time[k[0]]) if k.size else float(traj.time[-1])
-
-
-def traj_speed(traj):
-    """The name of a Trajectory's speed series."""
-    return "speed" if "speed" in traj.series else "V"
-
-
-def _window(traj, t0, t1):
-    """Times and state arrays of ``traj`` restricted to [t0, t1] (a guess for one phase)."""
-    ts = traj.time
-    lo = np.searchsorted(ts, t0, side="right") - 1  # after a jump (kick) at t0
-    lo = max(lo, 0)
-    hi = min(np.searchsorted(ts, t1, side="right"), len(ts))
-    idx = np.arange(lo, max(hi, lo + 1))
-    if len(idx) < 2:
-        idx = np.array([max(len(ts) - 2, 0), len(ts) - 1])
-    return ts[idx], idx
-
-
-def _linear_tangent_parameters(V, plan, traj):
-    """Decision variables ``(a, b)`` of the linear tangent law tan(theta) = a + b t (b in
-    1/s), started from a straight-line fit of tan(theta) over the guess's burns (theta
-    held below 89 deg, where the tangent is steep)."""
-    burn = np.isin(traj.phase, [i for i, n in enumerate(traj.phase_names) if "rise" not in n])
-    t = traj.time[burn] if burn.any() else traj.time
-    theta = np.clip(traj["theta"][burn] if burn.any() else traj["theta"], -1.55, 1.55)
-    b0, a0 = np.polyfit(t, np.tan(theta), 1) if len(t) > 1 else (0.0, np.tan(theta[0]))
-    t_ref = max(float(traj.time[-1]), 1e-9)
-    a = V.add((1,), -1e4, 1e4, a0, max(abs(a0), 1.0))
-    b = V.add((1,), -1e4 / t_ref, 1e4 / t_ref, b0, max(abs(a0), 1.0) / t_ref)
-    return a, b
-
-
-def _controls(V, problem, model, ph, t_nodes, t_guess, u_guess):
-    """Control matrix of a phase and its conditions ``[(name, expr)]``: decision variables
-    where free, constants otherwise; the steering rows are the model's."""
-    n = len(t_nodes)
-    lo, hi = ph.throttle
-    eta0 = np.clip(np.interp(t_nodes, t_guess, u_guess["throttle"]), lo, hi)
-    eta = V.add((1, n), lo, hi, eta0, 1.0) if hi > lo else ca.DM.ones(1, n) * lo
-    guess = {k: np.interp(t_nodes, t_guess, v) for k, v in u_guess.items()}
-    steering, conditions = model.steering_controls(V.add, problem, ph, n, guess)
-    return ca.vertcat(eta, steering), conditions
-
-
-def default_method(problem):
-    """Radau, 8 segments of degree 4 per phase, where the model's smooth phases favour
-    high order (the round Earth); else Hermite-Simpson on 100 intervals."""
-    return Radau(8, 4) if sim.model_for(problem).high_order else HermiteSimpson(100)
-
-
-def per_phase(method, n):
-    """One transcription per phase from one (shared) or a sequence of ``n``."""
-    if isinstance(method, (list, tuple)):
-        if len(method) != n:
-            raise ValueError(f"{len(method)} transcriptions given for {n} phases")
-        return tuple(method)
-    return (method,) * n
-
-
-def build(problem: Problem, method, steering=None, guess=None, elastic=False, objective=None):
-    """Assemble the NLP (no solve). Returns the internal build and its plan.
-
-    ``elastic=True`` gives every path limit and target a non-negative slack and
-    minimizes the slacks instead: the least violation of an infeasible problem,
-    read back by :func:`_diagnose` as named physical violations. ``objective`` is a
-    callable of the final quantities (see :func:`solve`) replacing ``problem.objective``.
-    The NLP is MX: the model at all points of a phase is one elementwise operation per
-    instruction of the point function (:func:`ascent_opt.points.columnwise`), as in a
-    hand-vectorized transcription, so derivatives are cheap to build and to evaluate.
-    """
-    steering = steering or problem.steering
-    plan = plan_phases(problem, steering)
-    methods = per_phase(method, len(plan))
-    model = sim.model_for(problem, 0)
-    nx = model.nx
-    state_names = names(model.states)
-    im = model.index("m")
-    lim = problem.limits
-    V, C = _Vars(), _Cons()
-    needed = points.nlp_outputs(problem, plan, objective)
-    slacks = []  # (name, slack expr, scale, times, unit, weight, block) of elastic constraints
-
-    def limit(name, expr, lb, ub, scale=1.0, times=None, unit=""):
-        """A path limit or target: hard, or elastic with one slack (its largest excess).
-
-        Elastic targets cost 100 times more than path limits, so a least-violation
-        solution reports the limit that cannot hold rather than a missed target.
-        """
-        if not elastic:
-            C.add(name, expr, lb, ub, scale, times, unit)
-            return
-        expr = ca.vec(expr)
-        s_up = V.add((1,), 0.0, np.inf, 0.0, 1.0) if np.isfinite(ub) else 0
-        s_lo = V.add((1,), 0.0, np.inf, 0.0, 1.0) if np.isfinite(lb) and lb == ub else 0
-        C.add(name, expr - s_up + s_lo, lb, ub, scale, times, unit)
-        weight = 1.0 if times is not None else 100.0
-        slacks.append((name, s_up + s_lo, scale, times, unit, weight, len(C.blocks) - 1))
-
-    traj, guesses, t_po = guess if guess is not None else _guess(problem, plan, steering)
-    phys = sim.state_scale(problem)
-    scale = model.nlp_scale(problem, traj)
-    t_total_guess = max(traj.time[-1], 1e-9)
-
-    # static parameters (flat model): pitch-over speed and kick
-    v_po = delta = None
-    if any(p.ends_at_pitchover for p in plan):
-        iV = model.index("V")
-        lo, hi = problem.pitchover_speed_bounds
-        lo = max(lo, problem.initial.speed + 1e-3)
-        v0 = traj.sample("V", t_po) if t_po is not None else lo
-        v_po = V.add((1,), lo, max(hi, lo), min(max(v0, lo), hi), scale[iV])
-    if any(p.kick_after for p in plan):
-        lo, hi = (math.radians(a) for a in problem.pitchover_angle_bounds)
-        d0 = math.radians(problem.guidance.pitchover_angle)
-        delta = V.add((1,), lo, hi, min(max(d0, lo), hi), 1.0)
-
-    tangent = _linear_tangent_parameters(V, plan, traj) if any(p.law for p in plan) else None
-    x_init = sim.initial_state(problem)
-    t_start = 0.0
-    prev_end, prev_free = None, []
-    results_meta = []
-    embedded = []  # per phase: the states at the points, held states filled in
-    quad_terms = {k: 0 for k in LOSS_RATES}  # loss integrals, when the objective needs them
-    defect_blocks = []
-    dur_total = 0
-    for i, ph in enumerate(plan):
-        tr_t, idx = guesses[i]
-        mdl = sim.model_for(problem, ph.stage)
-        p = sim.stage_parameters(problem, ph.stage, ph.vertical)
-        t_ref = max(tr_t[-1] - tr_t[0], 1e-3 * t_total_guess)
-        if ph.duration is not None:
-            T = ph.duration
-        else:
-            T = V.add((1,), 1e-4 * t_ref, problem.max_time, t_ref, t_ref)
-        method = methods[i]
-        tau_x, tau_u = method.state_tau, method.control_tau
-        t_guess = tr_t[0] + tau_x * (tr_t[-1] - tr_t[0])
-        xg = np.vstack([np.interp(t_guess, tr_t, traj[n][idx]) for n in state_names])
-        lbx, ubx = model.state_bounds(problem, ph)
-        held = model.held_states(problem, ph, x_init)
-        free = [j for j in range(nx) if j not in held]
-        X_free = V.add((len(free), len(tau_x)), lbx[free, None], ubx[free, None],
-                       np.clip(xg[free], lbx[free, None], ubx[free, None]), scale[free, None])
-        X = points.embed(X_free, free, held, nx)
-        U, conditions = _controls(V, problem, model, ph, tr_t[0] + tau_u * (tr_t[-1] - tr_t[0]),
-                                  tr_t, {n: traj[n][idx] for n in names(model.controls)})
-        if ph.law == "linear_tangent":  # tan(theta) = a + b t at the control nodes
-            a, b = tangent
-            U = ca.vertcat(U[0, :], ca.atan(a + b * (t_start + ca.DM(tau_u).T * T)))
-        for name, expr in conditions:
-            C.add(f"{name} ({ph.name})", expr, 0.0, 0.0)
-        t0_phase = t_start
-
-        point = points.point_function(mdl, tuple(p), needed, tuple(sorted(held.items())))
-
-        def evaluate(xs, us, _fn=point):
-            res = points.columnwise(_fn, [xs, model.unit_controls(us)])
-            return dict(zip(_fn.name_out(), res, strict=True))
-
-        disc = method.discretize(X_free, U, T, evaluate)
-        C.add(f"dynamics ({ph.name})", disc.defects / ca.DM(scale[free]), 0.0, 0.0)
-        defect_blocks.append((i, C.blocks[-1][1], scale, free))
-        t_pts = t0_phase + disc.points_tau * T
-        for pl in active(lim):
-            if ph.coast or not pl.nlp_row or (pl.steered_only and not ph.steer):
-                continue
-            value = pl.value(lim)
-            limit(pl.label, disc.rates[pl.output] / value, -1.0 if pl.two_sided else -np.inf,
-                  1.0, scale=value / pl.per_unit, times=t_pts, unit=pl.unit)
-        if model.ground_constraint:
-            C.add("altitude below the surface", disc.rates["altitude"] / phys[0], 0.0, np.inf,
-                  scale=phys[0], times=t_pts, unit="m")
-        if set(LOSS_RATES) <= set(needed):
-            for k in quad_terms:
-                quad_terms[k] = quad_terms[k] + T * ca.mtimes(disc.rates[k], ca.DM(disc.weights))
-        # linkage
-        x_first, x_last = X[:, 0], X[:, -1]
-        if prev_end is None:
-            C.add("initial state", (X_free[:, 0] - x_init[free]) / scale[free], 0.0, 0.0)
-        else:
-            prev_ph, prev_x = plan[i - 1], prev_end
-            jump = ca.DM.zeros(nx)
-            jump[im] = -prev_ph.drop_after
-            link = x_first - prev_x - jump
-            if prev_ph.kick_after:
-                ig = model.index("gamma")
-                link[ig] = x_first[ig] - (prev_x[ig] - delta)
-            rows = [j for j in range(nx) if j in free or j in prev_free]  # not held on both
-            C.add(f"continuity into {ph.name}", link[rows] / scale[rows], 0.0, 0.0)
-        if ph.ends_at_pitchover:
-            iV = model.index("V")
-            C.add("pitch-over speed", (x_last[iV] - v_po) / scale[iV], 0.0, 0.0)
-        if ph.ends_at:  # the tower cleared: a speed or an altitude reached
-            kind, value = ph.ends_at
-            reached = model.speed_altitude(x_last)[0 if kind == "speed" else 1]
-            C.add(f"tower clearance ({kind})", (reached - value) / max(abs(value), 1.0), 0.0,
-                  0.0)
-        if ph.end_mass is not None:
-            C.add(f"burn-out mass ({ph.name})", (x_last[im] - ph.end_mass) / scale[im], 0.0, 0.0)
-        prev_end, prev_free = x_last, free
-        results_meta.append((ph, X, U, T, disc, t0_phase))
-        embedded.append(points.embed(disc.points_x, free, held, nx))
-        t_start = t_start + T
-        dur_total = dur_total + T
-
-    limit("total time exceeds max_time", dur_total / problem.max_time, 0.0, 1.0,
-          scale=problem.max_time, unit="s")
-    x_end = prev_end
-    conditions = final_conditions(problem, model, x_end, scale)
-    for field_name, expr, ref, unit in (("final_time", dur_total, t_total_guess, "s"),
-                                        ("final_mass", x_end[im], scale[im], "kg")):
-        value = getattr(problem.target, field_name)
-        if value is not None:
-            lo, hi = (value, value) if np.isscalar(value) else value
-            conditions.append((f"{field_name.replace('_', ' ')} misses target.{field_name}",
-                               expr, lo, hi, ref, unit))
-    for name, expr, lo, hi, ref, unit in conditions:
-        limit(name, expr / ref, lo / ref, hi / ref, scale=ref, unit=unit)
-    end_speed, end_altitude = model.speed_altitude(x_end)
-
-    losses = quad_terms["gravity_loss_rate"] + quad_terms["drag_loss_rate"] + \
-        quad_terms["steering_loss_rate"]
-    final = {n: x_end[model.index(n)] for n in state_names}
-    final.update(final_time=dur_total, total_loss=losses, ideal=quad_terms["ideal_rate"],
-                 gravity_loss=quad_terms["gravity_loss_rate"],
-                 drag_loss=quad_terms["drag_loss_rate"],
-                 steering_loss=quad_terms["steering_loss_rate"])
-    if objective is None:
-        sense, qty = parse_objective(problem.objective)
-        v_ref = math.sqrt(problem.earth.mu / problem.earth.radius)  # circular speed
-        quantity, qscale = {
-            "final_mass": (x_end[im], problem.vehicle.liftoff_mass),
-            "final_speed": (end_speed, v_ref),
-            "final_altitude": (end_altitude, 0.1 * problem.earth.radius),
-            "final_time": (dur_total, t_total_guess),
-            "total_loss": (losses, v_ref),
-        }[qty]
-        sign = -1.0 if sense == "maximize" else 1.0
-    else:  # a user expression to minimize, scaled by its magnitude at the guess
-        quantity, sign = objective(final), 1.0
-        z_all, _, _, x0_all = V.vector()
-        at_guess = float(ca.Function("j0", [z_all], [quantity])(x0_all))
-        qscale = max(abs(at_guess), 1e-9)
-    J = sign * quantity / qscale
-    if elastic:
-        J = 1e-4 * J + sum(sl[5] * sl[1] for sl in slacks)
-
-    z, lbx, ubx, x0 = V.vector()
-    slacks = [sl + (ca.Function("slack", [z], [sl[1]]),) for sl in slacks]
-    extract_items = {"objective": quantity, "v_po": v_po if v_po is not None else 0,
-                     "delta": delta if delta is not None else 0,
-                     "tangent": ca.vertcat(*tangent) if tangent is not None else ca.DM.zeros(2)}
-    for i, (_ph, X, U, T, disc, t0) in enumerate(results_meta):
-        extract_items[f"X{i}"] = X
-        extract_items[f"U{i}"] = U
-        extract_items[f"T{i}"] = T
-        extract_items[f"t0{i}"] = t0
-        extract_items[f"PX{i}"] = embedded[i]
-        extract_items[f"PU{i}"] = disc.points_u
-    keys = list(extract_items)
-    extract = ca.Function("extract", [z], [ca.DM(v) if isinstance(v, (int, float)) else v
-                                           for v in extract_items.values()], ["z"], keys)
-    g = ca.vertcat(*C.g)
-    built = _Built({"x": z, "f": J, "g": g}, lbx, ubx, x0, np.concatenate(C.lb),
-                   np.concatenate(C.ub), C, extract, keys, qscale, sign, defect_blocks,
-                   [m[4].weights for m in results_meta], slacks)
-    return built, plan, traj
 
 
 def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt=None,
@@ -528,7 +138,7 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
 def _resolve(kw):
     """``solve_on(sol, methods) -> Solution``: a solve on a new mesh from ``sol``."""
     def solve_on(sol, methods):
-        guess = _guess(sol.problem, sol.plan, sol.steering, solution_trajectory(sol))
+        guess = cut_guess(sol.problem, sol.plan, sol.steering, solution_trajectory(sol))
         return _solve_once(sol.problem, methods, sol.steering, None, True, guess=guess, **kw)
     return solve_on
 
@@ -762,8 +372,7 @@ def _solution(problem, method, steering, plan, built, res, status, converged, it
     from .losses import LossBudget
 
     z = np.asarray(res["x"]).ravel()
-    vals = built.extract(z=z)
-    val = {k: np.asarray(vals[k]) for k in built.extract_names}
+    values = built.values(z)
     model = sim.model_for(problem, 0)
     state_names = names(model.states)
     control_names = names(model.controls)
@@ -771,21 +380,19 @@ def _solution(problem, method, steering, plan, built, res, status, converged, it
     phases = []
     q = dict.fromkeys(LOSS_RATES, 0.0)  # loss integrals over the phases, m/s
     methods = per_phase(method, len(plan))
-    for i, ph in enumerate(plan):
-        method = methods[i]
-        T = float(val[f"T{i}"].ravel()[0])
-        t0 = float(val[f"t0{i}"].ravel()[0])
-        X, U = val[f"X{i}"], val[f"U{i}"]
+    for ph, method, val, nlp_phase in zip(plan, methods, values.phases, built.phases,
+                                          strict=True):
+        T, t0, X, U = val.T, val.t0, val.X, val.U
         t_pts = t0 + method.points_tau * T
-        rates = points.point_outputs(problem, ph, val[f"PX{i}"], val[f"PU{i}"])
+        rates = points.point_outputs(problem, ph, val.points_x, val.points_u)
         outputs = {k: v for k, v in rates.items() if k != "xdot"}
         for k in LOSS_RATES:
-            q[k] += T * float(outputs[k] @ built.weights[i])
+            q[k] += T * float(outputs[k] @ nlp_phase.disc.weights)
         costates = ham = None
         w = method.costate_weights()
         if w is not None:
-            _, sl, scale, free = built.defect_blocks[i]
-            nu = lam[sl].reshape(len(free), -1, order="F")
+            free, scale = nlp_phase.free, built.scale
+            nu = lam[nlp_phase.dynamics.rows].reshape(len(free), -1, order="F")
             # lambda_i = nu_i / (scale w_i) in objective units; J was divided by obj_scale
             lam_phys = np.full((model.nx, nu.shape[1]), np.nan)  # held states: none
             lam_phys[free] = (-nu / (scale[free, None] * w[None, :]) * built.obj_scale
@@ -795,7 +402,7 @@ def _solution(problem, method, steering, plan, built, res, status, converged, it
         phases.append(PhaseResult(
             ph.name, t0 + method.state_tau * T, {n: X[j] for j, n in enumerate(state_names)},
             t0 + method.control_tau * T, {n: U[j] for j, n in enumerate(control_names)}, t_pts,
-            {n: val[f"PX{i}"][j] for j, n in enumerate(state_names)}, outputs, costates, ham))
+            {n: val.points_x[j] for j, n in enumerate(state_names)}, outputs, costates, ham))
     v0_rel, rotation = sim.budget_start(problem)
     x_end = np.array([phases[-1].states[n][-1] for n in state_names])
     v_end = float(model.speed_altitude(ca.DM(x_end))[0])
@@ -805,35 +412,36 @@ def _solution(problem, method, steering, plan, built, res, status, converged, it
     kick = any(p.kick_after for p in plan)
     diagnosis = () if converged else _diagnose(built, np.asarray(res["g"]).ravel(), z)
     return Solution(
-        problem, methods, steering, converged, status, iters, float(val["objective"].ravel()[0]),
+        problem, methods, steering, converged, status, iters, values.objective,
         build_s, solve_s, tuple(phases), plan,
-        float(val["v_po"].ravel()[0]) if has_rise else None,
-        math.degrees(float(val["delta"].ravel()[0])) if kick else None,
+        values.pitchover_speed if has_rise else None,
+        math.degrees(values.pitchover_angle) if kick else None,
         losses, diagnosis, raw={"z": z, "lam_g": lam},
-        linear_tangent=tuple(float(v) for v in val["tangent"].ravel())
-        if any(p.law for p in plan) else None)
+        linear_tangent=values.linear_tangent if any(p.law for p in plan) else None)
 
 
 def _diagnose(built, g, z):
     """Named constraints most violated at the last iterate, largest first."""
     out = []
     times = {}
-    for name, sl, scale, t_pts, unit in built.cons.blocks:
+    for block in built.constraints.blocks:
+        sl, name = block.rows, block.name
         gv = g[sl]
         viol = np.maximum(gv - built.ubg[sl], built.lbg[sl] - gv)
         if viol.size == 0 or np.max(viol) <= 1e-6:
             continue
         k = np.flatnonzero(viol > 1e-6)
-        if t_pts is not None:
+        if block.times is not None:
             if name not in times:
-                times[name] = np.asarray(ca.Function("t", [built.nlp["x"]], [t_pts])(z)).ravel()
+                times[name] = np.asarray(ca.Function("t", [built.nlp["x"]],
+                                                     [block.times])(z)).ravel()
             tt = times[name]
             where = f" between t = {tt[k[0]]:.1f} s and {tt[k[-1]]:.1f} s"
         else:
             where = ""
-        amount = np.max(viol) * scale
-        out.append((amount / max(scale, 1e-300),
-                    f"{name} by {amount:.3g} {unit}{where}".replace("  ", " ")))
+        amount = np.max(viol) * block.scale
+        out.append((amount / max(block.scale, 1e-300),
+                    f"{name} by {amount:.3g} {block.unit}{where}".replace("  ", " ")))
     out.sort(key=lambda a: -a[0])
     return tuple(msg for _, msg in out[:5])
 
@@ -853,18 +461,20 @@ def _elastic_diagnosis(problem, method, steering, opts):
     z = np.asarray(res["x"]).ravel()
     found = []  # an elastic row holds value - slack <= bound: at the relaxed limit, g = bound
     g = np.asarray(res["g"]).ravel()
-    for name, _expr, scale, t_pts, unit, _w, block, fn in built.slacks:
-        excess = float(np.asarray(fn(z)).ravel()[0])
+    for slack in built.slacks:
+        block = slack.block
+        excess = float(np.asarray(slack.value(z)).ravel()[0])
         if excess <= 1e-5:
             continue
         where = ""
-        if t_pts is not None:  # the span where the relaxed limit is reached
-            rows = built.cons.blocks[block][1]
+        if block.times is not None:  # the span where the relaxed limit is reached
+            rows = block.rows
             k = np.flatnonzero(g[rows] >= built.ubg[rows] - 1e-4)
-            tt = np.asarray(ca.Function("t", [built.nlp["x"]], [t_pts])(z)).ravel()
+            tt = np.asarray(ca.Function("t", [built.nlp["x"]], [block.times])(z)).ravel()
             if k.size:
                 where = f" between t = {tt[k[0]]:.1f} s and {tt[k[-1]]:.1f} s"
-        found.append((excess, f"{name} by {excess * scale:.3g} {unit}{where}".strip()))
+        found.append((excess, f"{block.name} by {excess * block.scale:.3g} {block.unit}"
+                      f"{where}".strip()))
     found.sort(key=lambda a: -a[0])
     return tuple(msg for _, msg in found)
 
@@ -873,7 +483,7 @@ def _guess_from_solution(problem, sol, steering):
     """A guess from an earlier solution: its re-flown trajectory cut into our phases."""
     if sol.resimulation is None:
         raise ValueError("warm_start needs a solution solved with resimulate=True")
-    return _guess(problem, plan_phases(problem, steering), steering, sol.resimulation)
+    return cut_guess(problem, plan_phases(problem, steering), steering, sol.resimulation)
 
 
 def _with_resimulation(sol):
