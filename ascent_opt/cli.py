@@ -121,7 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
         "simulate",
         help="fly a problem's guidance program and report the result",
         description="Simulate PROBLEM open loop with its guidance program; print a summary "
-        "(or, with --json, one JSON document in SI units).",
+        "(or, with --json, one JSON document: angles in degrees, everything else SI).",
     )
     _problem_argument(p)
     _output_arguments(p, "altitude, speed, angles, q, load factor, mass, throttle")
@@ -197,7 +197,8 @@ def _problem_argument(p):
 
 
 def _output_arguments(p, what):
-    p.add_argument("--json", action="store_true", help="print one JSON document (SI units)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document (angles in degrees, everything else SI)")
     p.add_argument("--out", metavar="FILE.json|FILE.csv", type=Path,
                    help="also write the JSON document (.json) or the time series with units "
                    "(.csv)")
@@ -285,7 +286,7 @@ def _cmd_simulate(args) -> int:
 
         fig = dashboard(traj, labels=[f"{problem.guidance.program.replace('_', ' ')} "
                                       "(simulated)"], limits=problem.limits,
-                        title=f"{problem.name}: {traj.message}")
+                        title=f"{problem.name}: {traj.message}", problem=problem)
         _save_figure(fig, args.plot)
     if args.json:
         print(_dumps(doc))
