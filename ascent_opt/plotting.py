@@ -122,7 +122,7 @@ class _Flight:
         if tr is None:
             return self.nodes(name, separate_phases=True)
         if name == "pitch":
-            if self.kind != "flat":
+            if not _planar(self.kind):
                 return None
             return tr.time, tr["flight_path_angle"] + tr["alpha"]
         if name == "speed":
@@ -203,9 +203,21 @@ def _phase_text(name, previous=""):
     return name.replace("_", " ")
 
 
+def _planar(kind):
+    """Whether a ``kind`` of model flies in a vertical plane, where alpha is signed and the
+    pitch attitude is gamma + alpha."""
+    return _model_class(kind).planar
+
+
+def _model_class(kind):
+    from .dynamics import default_model
+
+    return type(default_model(kind))
+
+
 def _phase_series(ph, name, kind):
     if name == "pitch":
-        if kind != "flat":
+        if not _planar(kind):
             return None
         return ph.point_time, ph.outputs["flight_path_angle"] + ph.outputs["alpha"]
     if name == "speed":
@@ -397,7 +409,7 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
         ax_q.set_title("Dynamic pressure")
         ax_m.set_title("Mass")
         ax_eta.set_title("Throttle")
-        ax_speed.set_ylabel(axis_label("speed" if kind == "round" else "V", kind,
+        ax_speed.set_ylabel(axis_label(_model_class(kind).speed_series, kind,
                                        nondimensional=nd))
         ax_gamma.set_ylabel(f"Angle [{display_unit('flight_path_angle', 'rad')[0]}]")
         ax_alpha.set_ylabel(axis_label("alpha", kind, nondimensional=nd))
@@ -417,7 +429,7 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
         lo, hi = ax_alpha.get_ylim()  # a gravity turn's alpha = 0: show +-1 deg, not +-0.05
         ax_alpha.set_ylim(min(lo, -1.0), max(hi, 1.0))
 
-        if kind == "flat":
+        if _planar(kind):
             ax_gamma.set_title("Flight-path angle γ (solid) and pitch θ = γ + α (dashed)")
         else:
             ax_gamma.set_title("Flight-path angle γ (air-relative)")
