@@ -114,6 +114,8 @@ class Model:
     linear_tangent = False
     #: Whether the equations divide by the speed (then steering cannot start from rest).
     singular_at_rest = False
+    #: Whether the flight is in a vertical plane: alpha is signed, the pitch is gamma + alpha.
+    planar = True
 
     def index(self, name):
         """Position of a state in ``x``."""
@@ -282,6 +284,7 @@ class RoundModel(Model):
 
     azimuth: float = 90.0  # deg from North: the plane of pitch programs
 
+    planar = False
     speed_series = "speed"
     rise_law = "vertical"
     gravity_turn = False
