@@ -869,6 +869,40 @@ MODELS = {
 DEFAULTS = {"flat": flat_model, "cartesian": cartesian_model, "round": round_model}
 
 
+def register_model(name, builder, default=None):
+    """Add the model ``name`` to the registry (:data:`MODELS`), so ``Problem(model=name)``
+    validates and every consumer (simulator, NLP, re-flight, verdict, results, plots) flies
+    it; a name registered earlier is replaced, the bundled ``flat``, ``cartesian`` and
+    ``round`` are not.
+
+    ``builder(problem, drag_coefficient) -> Model`` builds the model of a problem with one
+    stage's drag coefficient, as the entries of :data:`MODELS` do; it is called for every
+    stage and many times per solve, so it should cache its models (the simulator caches its
+    integrators by model). ``default() -> Model`` is the model with the default Earth and
+    atmosphere, whose signal tables (names, units, labels) the results and plots read
+    (:func:`default_model`); without it they raise an error saying so.
+    ``ascent_opt.usermodel.define_model`` registers the models users write.
+    """
+    from .validation import ProblemError, show
+
+    if not isinstance(name, str) or not name.strip():
+        raise ProblemError(f"model name = {show(name)}: must be a non-empty string")
+    if name in ("flat", "cartesian", "round"):
+        raise ProblemError(f"model name = {name!r} is a bundled model; choose another name")
+    if not callable(builder):
+        raise ProblemError(f"builder = {show(builder)}: must be callable as "
+                           "builder(problem, drag_coefficient) -> Model")
+    if default is not None and not callable(default):
+        raise ProblemError(f"default = {show(default)}: must be callable as default() -> Model")
+    if default is None:
+        def default():
+            raise ValueError(f"model {name!r} was registered without a default model, so it "
+                             "has no signal tables for results and plots; register it with "
+                             "register_model(name, builder, default=...)")
+    MODELS[name] = builder
+    DEFAULTS[name] = default
+
+
 def default_model(kind):
     """The model called ``kind`` with default Earth and atmosphere (for its signal tables)."""
     return DEFAULTS[kind]()

@@ -33,7 +33,7 @@ from .vehicle import Stage, Vehicle
 #: The bundled problem files: package data, installed with the package (also from a wheel).
 PROBLEMS_DIR = Path(str(resources.files("ascent_opt").joinpath("problems")))
 
-MODELS = tuple(dynamics.MODELS)  # the model names: "flat", "cartesian", "round"
+MODELS = tuple(dynamics.MODELS)  # the bundled model names: "flat", "cartesian", "round"
 PROGRAMS = ("gravity_turn", "pitch_rate", "pitch_table", "vertical")
 STEERING = ("gravity_turn", "free", "vertical", "linear_tangent")
 QUANTITIES = ("final_mass", "final_speed", "final_altitude", "final_time", "total_loss")
@@ -369,7 +369,7 @@ class Problem:
                     f"{cls.__name__}(...) (a [{name}] table in a problem file)")
         for name in ("name", "description", "model", "flat_gravity", "steering", "objective"):
             text(name, getattr(self, name))
-        one_of("model", self.model, MODELS)
+        one_of("model", self.model, tuple(dynamics.MODELS))  # registered now, users' too
         one_of("flat_gravity", self.flat_gravity, ("constant", "inverse_square"))
         one_of("steering", self.steering, STEERING)
         parse_objective(self.objective)
