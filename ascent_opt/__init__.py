@@ -5,11 +5,13 @@ simulator (:func:`simulate`) and the direct-collocation optimizer
 (:func:`solve`, IPOPT) both call them. :func:`compare` puts the free-steering
 optimum beside the best gravity turn; :mod:`ascent_opt.plotting` draws flights
 and solutions (imported on demand: ``from ascent_opt.plotting import dashboard``);
-:func:`save_result` / :func:`load_result` write and read JSON and CSV.
+:func:`save_result` / :func:`load_result` write and read JSON and CSV;
+:func:`define_model` makes a model of the user's own equations.
 """
 
 from .atmosphere import Atmosphere
 from .compare import Comparison, compare
+from .dynamics import register_model
 from .earth import Earth, LaunchSite, launch_site_velocity
 from .optimize import Solution, SolveError, solve
 from .problem import (
@@ -24,6 +26,7 @@ from .problem import (
 from .results import LoadedResult, load_result, save_result
 from .simulate import simulate
 from .transcription import HermiteSimpson, Radau, Trapezoidal
+from .usermodel import define_model
 from .validation import ProblemError
 from .vehicle import Stage, Vehicle
 
@@ -32,4 +35,5 @@ __all__ = [
     "solve", "Guidance", "InitialState", "Limits", "Problem", "Target", "bundled_problems",
     "load_problem", "simulate", "HermiteSimpson", "Radau", "Trapezoidal", "ProblemError",
     "Stage", "Vehicle", "Comparison", "compare", "LoadedResult", "load_result", "save_result",
+    "define_model", "register_model",
 ]

@@ -99,3 +99,54 @@ assert np.all(np.diff(sweep.drag, axis=0) > 0)  # more C_D S/m, more drag loss
 assert best_tw[1e-4] >= best_tw[2e-4] >= best_tw[4e-4]
 assert abs(budget.closure_error) < 1.0
 print(f"vertical launch, T/W 2, C_D S/m 2e-4: drag loss {drag_tw2:.1f} m/s (lecture 336)")
+
+# %% [markdown]
+# ## Your own model
+#
+# The equations can be yours (`ascent_opt.define_model`): name the states and controls with
+# their units, write the rates of the states as CasADi expressions, and say which state is
+# the altitude, which are the velocity and which control is the thrust angle. Here is the
+# flat-earth plane of the bundled `cartesian` model with its drag law written out,
+# D = ρ V² S C_D / 2 against the velocity. Everything not written (q, Mach, load factors,
+# the loss rates) is derived from those roles, so the budget closes whatever the drag law.
+
+# %%
+import casadi as ca
+
+from ascent_opt import define_model, solve
+
+
+def equations(s, c, p, env):
+    v = ca.sqrt(s["vx"] ** 2 + s["vy"] ** 2 + 1e-6)  # m/s, finite at rest
+    drag = 0.5 * env.density * v**2 * p["reference_area"] * 0.3  # C_D = 0.3
+    thrust = c["throttle"] * p["thrust_vac"]
+    return {"xdot": {"x": s["vx"], "y": s["vy"],
+                     "vx": (thrust * ca.cos(c["theta"]) - drag * s["vx"] / v) / s["m"],
+                     "vy": (thrust * ca.sin(c["theta"]) - drag * s["vy"] / v) / s["m"]
+                     - env.gravity,
+                     "m": -c["throttle"] * p["mass_flow"]},
+            "thrust": thrust, "drag": drag}
+
+
+define_model("my_plane", states={"x": "m", "y": "m", "vx": "m/s", "vy": "m/s", "m": "kg"},
+             controls={"throttle": "-", "theta": "rad"}, equations=equations,
+             altitude="y", velocity=("vx", "vy"), steering="theta", downrange="x")
+
+# %% [markdown]
+# `ascent200` flown on it, beside the bundled model, then solved with free steering: the
+# same gravity-turn budget, and an optimum verified by its CVODES re-flight.
+
+# %%
+ascent200 = load_problem("ascent200")
+mine = simulate(ascent200.replace(model="my_plane"))
+bundled = simulate(ascent200.replace(model="cartesian"))
+best = solve(ascent200.replace(model="my_plane"))
+ax = plot_losses(mine, bundled, best, labels=["my_plane", "cartesian (bundled)",
+                                               "my_plane, free steering"])
+ax.figure
+
+# %%
+assert abs(mine.losses.drag - bundled.losses.drag) < 1e-6 * bundled.losses.drag
+assert abs(mine.losses.closure_error) < 1e-2 and best.success, best.verdict.text()
+print(f"my_plane: drag loss {mine.losses.drag:.3f} m/s (bundled {bundled.losses.drag:.3f}); "
+      f"free steering {best.objective:.1f} m/s, {best.outcome}")
