@@ -59,8 +59,9 @@ PATH_LIMITS = (
     PathLimit("max_load_factor", "load_factor", "load factor", "n_max", "g0", 1.0),
     PathLimit("max_axial_load_factor", "load_factor_axial", "axial load factor",
               "axial n_max", "g0", 1.0),
-    PathLimit("max_q_alpha", "q_alpha", "q alpha", "(q alpha)_max", "Pa rad", 1.0,
-              two_sided=True, steered_only=True),
+    # the industry's load indicator, in Pa deg as problem files and outputs give it
+    PathLimit("max_q_alpha", "q_alpha", "q alpha", "(q alpha)_max", "Pa deg", math.pi / 180,
+              two_sided=True, steered_only=True, field_unit=math.pi / 180),
     # flat model: the optimizer's steering control is alpha, bounded by this limit;
     # round model: the re-flight check only (alpha is undefined at rest on the pad)
     PathLimit("max_angle_of_attack", "alpha", "angle of attack", "alpha_max", "deg",

@@ -113,7 +113,7 @@ class Limits:
     max_axial_load_factor : float
         Sensed acceleration along the body axis over g0.
     max_q_alpha : float
-        |q alpha| (Pa rad), alpha the angle of attack.
+        |q alpha| (Pa deg, the industry's load indicator), alpha the angle of attack.
     max_angle_of_attack : float
         |alpha| (deg): on the flat model the bound of the optimizer's steering control;
         on the round Earth checked on the re-flight (where there is airflow).
@@ -122,12 +122,12 @@ class Limits:
     max_dynamic_pressure: float = math.inf  # Pa
     max_load_factor: float = math.inf  # total sensed acceleration / g0
     max_axial_load_factor: float = math.inf  # along the body axis / g0
-    max_q_alpha: float = math.inf  # Pa rad
+    max_q_alpha: float = math.inf  # Pa deg
     max_angle_of_attack: float = 90.0  # deg
 
     def __post_init__(self):
         for name, unit in (("max_dynamic_pressure", "Pa"), ("max_load_factor", ""),
-                           ("max_axial_load_factor", ""), ("max_q_alpha", "Pa rad")):
+                           ("max_axial_load_factor", ""), ("max_q_alpha", "Pa deg")):
             value = positive_or_inf(f"limits.{name}", getattr(self, name), unit)
             object.__setattr__(self, name, float(value))
         in_range("limits.max_angle_of_attack", self.max_angle_of_attack, 0.0, 180.0, "deg")

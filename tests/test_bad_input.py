@@ -384,7 +384,7 @@ API_CASES = [
     ("guidance pitch rate None", lambda: Guidance(pitch_rate=None),
      r"guidance\.pitch_rate = None: must be a number in deg/s"),
     ("limits a string number", lambda: Limits(max_q_alpha="5"),
-     r"limits\.max_q_alpha = '5': must be a number in Pa rad"),
+     r"limits\.max_q_alpha = '5': must be a number in Pa deg"),
     ("target bounds of 3", lambda: Target(altitude=(1.0, 2.0, 3.0)),
      r"target\.altitude = \(1\.0, 2\.0, 3\.0\): give a number or \[lower, upper\] in m"),
     ("throttle that cannot lift",

@@ -31,7 +31,7 @@ def reflown_misses(sol):
                                      ("max_load_factor", "load_factor", False),
                                      ("max_axial_load_factor", "load_factor_axial", False),
                                      ("max_q_alpha", "q_alpha", True)):
-        limit = getattr(p.limits, field)
+        limit = getattr(p.limits, field) * (math.pi / 180 if field == "max_q_alpha" else 1.0)
         if math.isfinite(limit):
             x = np.abs(tr[series]) if two_sided else tr[series]
             out[field] = max(np.max(x) / limit - 1.0, 0.0) / tol.path_limit
@@ -249,10 +249,11 @@ def test_solve_refuses_bad_arguments_by_name(kwargs, match, capfd):
 def test_every_path_limit_is_checked_on_the_reflight():
     """q alpha (constrained by the NLP) and the angle of attack (on the round Earth not an
     NLP constraint) are both checked between nodes. Measured: ascent200 with q alpha <=
-    2000 Pa rad re-flies to 1915 Pa rad, verified; delta3 with alpha <= 10 deg re-flies to
-    24.8 deg just after lift-off, inaccurate."""
+    2000 Pa rad (114592 Pa deg, the unit of the limit) re-flies to 1915 Pa rad, verified;
+    delta3 with alpha <= 10 deg re-flies to 24.8 deg just after lift-off, inaccurate."""
     p = load_problem("ascent200")
-    sol = solve(p.replace(limits=dataclasses.replace(p.limits, max_q_alpha=2000.0)))
+    limit = 2000.0 * 180.0 / math.pi  # Pa deg
+    sol = solve(p.replace(limits=dataclasses.replace(p.limits, max_q_alpha=limit)))
     assert sol.success
     assert np.max(np.abs(sol.resimulation["q_alpha"])) <= 2000.0 * 1.01
     assert "max_q_alpha" in [c.name for c in sol.verdict.checks]
