@@ -57,3 +57,18 @@ def test_picture_and_links_exist():
                  "05_explore"):
         assert f"notebooks/{name}.py" in targets
     assert "ascent-opt compare" in README  # the command examples include compare
+
+
+def test_user_model_block_runs(monkeypatch, tmp_path):
+    """The README's own-model example defines, solves and verifies a model."""
+    from ascent_opt import dynamics
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(dynamics, "MODELS", dict(dynamics.MODELS))
+    monkeypatch.setattr(dynamics, "DEFAULTS", dict(dynamics.DEFAULTS))
+    code = blocks("python")[1]
+    namespace = {"__name__": "readme"}
+    exec(compile(code, "README.md", "exec"), namespace)
+    sol = namespace["sol"]
+    assert sol.success and sol.problem.model == "my_plane"
+    assert sol.objective == pytest.approx(5102.1, abs=1.0)  # as the Cartesian model
