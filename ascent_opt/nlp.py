@@ -265,28 +265,31 @@ def per_phase(method, n):
     return (method,) * n
 
 
-def build(problem: Problem, method, steering=None, guess=None, elastic=False, objective=None):
+def build(problem: Problem, method, steering=None, guess=None, elastic=False, objective=None,
+          targets=None):
     """Assemble the NLP (no solve): ``(NLP, plan, guess trajectory)``.
 
     ``elastic=True`` gives every path limit and target a non-negative slack and
     minimizes the slacks instead: the least violation of an infeasible problem, read back
     as named physical violations. ``objective`` is a callable of the final quantities (see
-    :func:`ascent_opt.optimize.solve`) replacing ``problem.objective``.
+    :func:`ascent_opt.optimize.solve`) replacing ``problem.objective``; ``targets`` a
+    callable of the same quantities giving ``{name: (expression, lower, upper)}``.
     """
-    return _Assembly(problem, method, steering, guess, elastic, objective).run()
+    return _Assembly(problem, method, steering, guess, elastic, objective, targets).run()
 
 
 class _Assembly:
     """The NLP under construction, one named step per part of the problem."""
 
-    def __init__(self, problem, method, steering, first_guess, elastic, objective):
+    def __init__(self, problem, method, steering, first_guess, elastic, objective, targets):
         self.problem, self.elastic, self.objective_fn = problem, elastic, objective
+        self.targets_fn = targets
         self.steering = steering or problem.steering
         self.plan = plan_phases(problem, self.steering)
         self.methods = per_phase(method, len(self.plan))
         self.model = sim.model_for(problem, 0)
         self.V, self.C, self.slacks = Vars(), Constraints(), []
-        self.needed = points.nlp_outputs(problem, self.plan, objective)
+        self.needed = points.nlp_outputs(problem, self.plan, objective or targets)
         self.traj, self.guesses, self.t_po = (first_guess if first_guess is not None
                                               else guess(problem, self.plan, self.steering))
         self.scale = self.model.nlp_scale(problem, self.traj)
@@ -308,7 +311,9 @@ class _Assembly:
         self.limit("total time exceeds max_time", duration / self.problem.max_time, 0.0, 1.0,
                    scale=self.problem.max_time, unit="s")
         self.targets(x_end, duration)
-        quantity, qscale, sign = self.objective(phases, x_end, duration)
+        finals = self.finals(phases, x_end, duration)
+        self.user_targets(finals)
+        quantity, qscale, sign = self.objective(finals, x_end, duration)
         return self.finish(phases, quantity, qscale, sign), self.plan, self.traj
 
     # -- parts
@@ -449,22 +454,45 @@ class _Assembly:
         for name, expr, lo, hi, ref, unit in conditions:
             self.limit(name, expr / ref, lo / ref, hi / ref, scale=ref, unit=unit)
 
-    def objective(self, phases, x_end, duration):
-        """``(quantity, scale, sign)``: the problem's objective or the user's callable."""
+    def finals(self, phases, x_end, duration):
+        """The final quantities by name, as expressions: every state and model output at
+        the end (with the last controls), ``final_time`` and the loss integrals (``ideal``,
+        ``gravity_loss``, ``drag_loss``, ``steering_loss``, ``total_loss``; 0 unless an
+        objective or target callable asks for them)."""
         problem, model = self.problem, self.model
-        loss = {k: 0 for k in LOSS_RATES}  # loss integrals, when the objective needs them
+        loss = {k: 0 for k in LOSS_RATES}
         if set(LOSS_RATES) <= set(self.needed):
             for phase in phases:
                 for k in loss:
                     loss[k] = loss[k] + phase.T * ca.mtimes(phase.disc.rates[k],
                                                             ca.DM(phase.disc.weights))
+        final = {}
+        if self.objective_fn is not None or self.targets_fn is not None:
+            last = phases[-1].plan
+            p = sim.stage_parameters(problem, last.stage, last.vertical)
+            out = sim.model_for(problem, last.stage).f(
+                t=duration, x=x_end, u=model.unit_controls(phases[-1].U[:, -1]), p=ca.DM(p))
+            final.update({k: v for k, v in out.items() if k != "xdot"})
+        final.update({s.name: x_end[model.index(s.name)] for s in model.states})
         total = loss["gravity_loss_rate"] + loss["drag_loss_rate"] + loss["steering_loss_rate"]
+        final.update(final_time=duration, total_loss=total, ideal=loss["ideal_rate"],
+                     gravity_loss=loss["gravity_loss_rate"], drag_loss=loss["drag_loss_rate"],
+                     steering_loss=loss["steering_loss_rate"])
+        return final
+
+    def user_targets(self, finals):
+        """The targets of the ``targets`` callable, each scaled by its bounds (or 1)."""
+        if self.targets_fn is None:
+            return
+        for name, (expr, lo, hi) in check_targets(self.targets_fn(finals)).items():
+            ref = max(abs(lo) if np.isfinite(lo) else 0.0, abs(hi) if np.isfinite(hi) else 0.0,
+                      1.0)
+            self.limit(f"{name} misses its target", expr / ref, lo / ref, hi / ref, scale=ref)
+
+    def objective(self, final, x_end, duration):
+        """``(quantity, scale, sign)``: the problem's objective or the user's callable."""
+        problem, model = self.problem, self.model
         if self.objective_fn is not None:  # a user expression, scaled by its guess value
-            final = {s.name: x_end[model.index(s.name)] for s in model.states}
-            final.update(final_time=duration, total_loss=total, ideal=loss["ideal_rate"],
-                         gravity_loss=loss["gravity_loss_rate"],
-                         drag_loss=loss["drag_loss_rate"],
-                         steering_loss=loss["steering_loss_rate"])
             quantity = self.objective_fn(final)
             z_all, _, _, x0_all = self.V.vector()
             at_guess = float(ca.Function("j0", [z_all], [quantity])(x0_all))
@@ -477,7 +505,7 @@ class _Assembly:
             "final_speed": (speed, v_ref),
             "final_altitude": (altitude, 0.1 * problem.earth.radius),
             "final_time": (duration, self.t_total_guess),
-            "total_loss": (total, v_ref),
+            "total_loss": (final["total_loss"], v_ref),
         }[qty]
         return quantity, qscale, -1.0 if sense == "maximize" else 1.0
 
@@ -500,6 +528,29 @@ class _Assembly:
         C = self.C
         return NLP({"x": z, "f": J, "g": ca.vertcat(*C.g)}, lbx, ubx, x0, np.concatenate(C.lb),
                    np.concatenate(C.ub), C, phases, self.scale, qscale, sign, extract, slacks)
+
+
+def check_targets(found):
+    """``{name: (expression, lower, upper)}`` from a targets callable's result, bounds as
+    floats (``lower == upper`` for an equality; +-inf for one side)."""
+    from .validation import ProblemError
+
+    if not isinstance(found, dict):
+        raise ProblemError(f"targets(q) returned {type(found).__name__}: give a dict "
+                           "{name: (expression, lower, upper)}")
+    out = {}
+    for name, spec in found.items():
+        try:
+            expr, lo, hi = spec
+            lo, hi = float(lo), float(hi)
+        except (TypeError, ValueError):
+            raise ProblemError(f"targets: {name!r} = {spec!r}: give (expression, lower, "
+                               "upper) with numbers for the bounds") from None
+        if math.isnan(lo) or math.isnan(hi) or lo > hi:
+            raise ProblemError(f"targets: {name!r} bounds [{lo:g}, {hi:g}]: lower must not "
+                               "exceed upper")
+        out[str(name)] = (expr, lo, hi)
+    return out
 
 
 def _linear_tangent_parameters(V, traj):

@@ -46,8 +46,8 @@ DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 3000, "print_level": 0, "sb": "yes",
                  "mu_strategy": "adaptive"}
 
 
-def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt=None,
-          warm_start=None, continuation="auto", refine=True, mesh_tolerance=None,
+def solve(problem: Problem, method=None, steering=None, *, objective=None, targets=None,
+          ipopt=None, warm_start=None, continuation="auto", refine=True, mesh_tolerance=None,
           max_refinements=None, raise_on_failure=False, resimulate=True, log_file=None,
           progress=None):
     """Solve the optimal ascent of ``problem`` and verify it by an independent re-flight.
@@ -60,10 +60,16 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
         Override ``problem.steering``: ``gravity_turn``, ``free`` or ``vertical``.
     objective : callable
         ``objective(q) -> expression to minimize``, q a dict of CasADi expressions
-        of the final states by name (``V``, ``gamma``, ``h``, ``range``, ``m``),
+        of the final states by name (``V``, ``gamma``, ``h``, ``range``, ``m``), every
+        model output at the end (``dynamic_pressure``, ``flight_path_angle``, ...),
         ``final_time`` and the loss integrals (``ideal``, ``gravity_loss``,
         ``drag_loss``, ``steering_loss``, ``total_loss``), SI units. Replaces
         ``problem.objective``; ``Solution.objective`` is then its value.
+    targets : callable
+        ``targets(q) -> {name: (expression, lower, upper)}`` with q as for ``objective``:
+        final conditions of your own (``lower == upper`` for an equality, +-inf for one
+        side), held by the NLP and checked on the re-flight like the problem's targets
+        (0.1 % of the larger bound, at least 1e-3 in the expression's unit).
     ipopt : dict
         IPOPT options merged over the defaults (tol 1e-8); names are checked.
     warm_start : Solution
@@ -113,7 +119,8 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, ipopt
                                            and mesh_tolerance > 0):
         raise ProblemError(f"mesh_tolerance = {mesh_tolerance!r}: must be a positive number")
     budget = problem.verification.max_refinements if max_refinements is None else max_refinements
-    kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "progress": progress}
+    kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "targets": targets,
+          "progress": progress}
     can_continue = (steering == "free" and warm_start is None
                     and sim.model_for(problem).gravity_turn)
     if can_continue and continuation == "always":
@@ -286,11 +293,12 @@ class _Progress(ca.Callback):
 
 
 def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, log_file=None,
-                objective=None, guess=None, progress=None):
+                objective=None, targets=None, guess=None, progress=None):
     t0 = time.perf_counter()
     if warm_start is not None:
         guess = _guess_from_solution(problem, warm_start, steering)
-    built, plan, traj = build(problem, method, steering, guess, objective=objective)
+    built, plan, traj = build(problem, method, steering, guess, objective=objective,
+                              targets=targets)
     opts = dict(DEFAULT_IPOPT)
     if log_file:
         opts.update({"output_file": str(log_file), "file_print_level": 5})
@@ -312,9 +320,9 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
         "Solve_Succeeded", "Solved_To_Acceptable_Level")
     sol = _solution(problem, method, steering, plan, built, res, status, converged,
                     iteration_count(stats, opts["max_iter"]), build_s, solve_s)
-    sol = replace(sol, objective_function=objective)
+    sol = replace(sol, objective_function=objective, targets_function=targets)
     if not converged:
-        found = _elastic_diagnosis(problem, method, steering, opts)
+        found = _elastic_diagnosis(problem, method, steering, opts, targets)
         if found:
             sol = replace(sol, diagnosis=found)
         return replace(sol, verdict=failed(status, sol.diagnosis))
@@ -446,11 +454,11 @@ def _diagnose(built, g, z):
     return tuple(msg for _, msg in out[:5])
 
 
-def _elastic_diagnosis(problem, method, steering, opts):
+def _elastic_diagnosis(problem, method, steering, opts, targets=None):
     """Least-violation re-solve: the path limits and targets that cannot hold, by how much
     and when, e.g. ``q exceeds max_dynamic_pressure by 18 kPa between t = 55 s and 80 s``.
     Empty if the elastic problem does not converge either."""
-    built, _, _ = build(problem, method, steering, elastic=True)
+    built, _, _ = build(problem, method, steering, elastic=True, targets=targets)
     opts = {**opts, "max_iter": min(int(opts.get("max_iter", 500)), 500)}
     solver = ca.nlpsol("elastic", "ipopt", built.nlp, {"ipopt": opts, "print_time": False,
                                                          "error_on_fail": False})

@@ -72,6 +72,7 @@ class Solution:
     linear_tangent: tuple | None = None  # (a, b 1/s) of tan(theta) = a + b t, if flown
     refinement: str = ""  # how the mesh refinement ended, in words ("" if none)
     objective_function: object = field(default=None, repr=False)  # a callable objective
+    targets_function: object = field(default=None, repr=False)  # callable targets
     raw: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self):

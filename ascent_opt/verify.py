@@ -89,6 +89,7 @@ def verify(solution, flight) -> Verdict:
     checks = list(path_limit_checks(problem, flight, tol.path_limit))
     checks += target_checks(problem, flight, tol)
     checks += objective_checks(solution, flight, tol.target)
+    checks += user_target_checks(solution, flight, tol.target)
     checks += ground_checks(problem, flight, tol.target)
     if not getattr(flight, "success", True):
         checks.append(Check("re-flight", 1.0, 0.0, "", False,
@@ -180,6 +181,36 @@ def objective_checks(solution, flight, rel):
                   f"{100 * miss:.3g} % ({100 * rel:g} % allowed)")]
 
 
+def reflown_finals(solution, flight):
+    """The final quantities of the re-flight by name, numbers: every state and output at
+    its end, ``final_time`` and the loss integrals (what objective and target callables
+    receive as expressions in the NLP)."""
+    finals = {name: float(flight[name][-1]) for name in flight.series}
+    lo = flight.losses
+    finals.update(final_time=float(flight.time[-1]), total_loss=lo.total_loss, ideal=lo.ideal,
+                  gravity_loss=lo.gravity, drag_loss=lo.drag, steering_loss=lo.steering)
+    return finals
+
+
+def user_target_checks(solution, flight, rel):
+    """The ``targets`` callable of the solve, evaluated on the re-flight's end."""
+    fn = getattr(solution, "targets_function", None)
+    if fn is None:
+        return []
+    from .nlp import check_targets
+
+    out = []
+    for name, (expr, lo, hi) in check_targets(fn(reflown_finals(solution, flight))).items():
+        value = float(expr)
+        miss = max(lo - value, value - hi, 0.0)
+        bounds = [abs(b) for b in (lo, hi) if math.isfinite(b)]
+        allowed = rel * max(bounds + [1.0])
+        out.append(Check(f"targets.{name}", miss, allowed, "", miss <= allowed,
+                         f"re-flown {name} misses its target by {miss:.3g} (re-flown "
+                         f"{value:.6g}, target [{lo:g}, {hi:g}])"))
+    return out
+
+
 def reflown_objective(solution, flight):
     """The objective quantity of the re-flight (None if it cannot be evaluated)."""
     problem = solution.problem
@@ -187,14 +218,8 @@ def reflown_objective(solution, flight):
     q = final_quantities(problem, x)
     fn = getattr(solution, "objective_function", None)
     if fn is not None:
-        model = model_for(problem)
-        finals = {s.name: float(x[j]) for j, s in enumerate(model.states)}
-        lo = flight.losses
-        finals.update(final_time=float(flight.time[-1]), total_loss=lo.total_loss,
-                      ideal=lo.ideal, gravity_loss=lo.gravity, drag_loss=lo.drag,
-                      steering_loss=lo.steering)
         try:
-            return float(fn(finals))
+            return float(fn(reflown_finals(solution, flight)))
         except Exception:  # an expression that needs symbols: not checked
             return None
     _, qty = parse_objective(problem.objective)

@@ -48,3 +48,28 @@ def test_final_mass_as_an_equality(ascent200):
 def test_bad_flight_targets_are_refused(ascent200, changes, match):
     with pytest.raises(ProblemError, match=match):
         with_target(ascent200, **changes)
+
+
+def test_targets_of_your_own_on_any_final_quantity(ascent200):
+    """targets(q): a final mass and a downrange bound, held and checked on the re-flight.
+    Measured: 4960.23 m/s with the range capped at 500 km (unbounded: 4967.3 m/s)."""
+    import math
+
+    sol = solve(ascent200, targets=lambda q: {
+        "final mass": (q["m"], 12500.0, 12500.0), "downrange": (q["range"], -math.inf, 5e5)})
+    assert sol.success, sol.verdict.text()
+    assert sol.final["m"] == pytest.approx(12500.0, abs=1e-3)
+    assert sol.final["range"] <= 5e5 * (1 + 1e-8)  # IPOPT tolerance
+    assert sol.resimulation["range"][-1] <= 5e5 * 1.001
+    assert {"targets.final mass", "targets.downrange"} <= {c.name for c in sol.verdict.checks}
+    assert sol.objective == pytest.approx(4960.2, abs=1.0)
+
+
+@pytest.mark.parametrize("targets, match", [
+    (lambda q: [q["m"]], "targets\\(q\\) returned list"),
+    (lambda q: {"m": q["m"]}, "targets: 'm' = "),
+    (lambda q: {"m": (q["m"], 2.0, 1.0)}, "lower must not exceed upper"),
+])
+def test_bad_targets_callables_are_refused(ascent200, targets, match):
+    with pytest.raises(ProblemError, match=match):
+        solve(ascent200, targets=targets)
