@@ -343,6 +343,12 @@ def format_solution(doc):
     if doc["outcome"] != "verified":
         lines += ["", "the re-flight misses (not a verified answer):"]
         lines += [f"  {c['text']}" for c in doc["checks"] if not c["ok"]]
+    tower = doc.get("tower_clearance")
+    if tower is not None:
+        what = (f"{tower['value']:g} m/s" if tower["until"] == "speed"
+                else f"{tower['value']:g} m altitude")
+        lines.append(f"  vertical rise clearing the tower: to {what}, until t = "
+                     f"{tower['end']:.2f} s")
     if doc["pitchover_speed"] is not None:
         lines.append(f"  pitch-over at {_shown(doc, 'pitchover_speed', '.2f')}"
                      + (f", kick {_shown(doc, 'pitchover_angle', '.3f')}"

@@ -161,6 +161,13 @@ class Solution:
             "pitchover_speed": self.pitchover_speed,
             "pitchover_angle": self.pitchover_angle,
             "linear_tangent": None if self.linear_tangent is None else list(self.linear_tangent),
+            "phases": [{"name": ph.name, "start": float(res.time[0]),
+                        "end": float(res.time[-1])}
+                       for ph, res in zip(self.plan, self.phases, strict=True)],
+            "tower_clearance": next(({"until": ph.ends_at[0], "value": ph.ends_at[1],
+                                      "end": float(res.time[-1])}
+                                     for ph, res in zip(self.plan, self.phases, strict=True)
+                                     if ph.ends_at), None),
             "losses": self.losses.as_dict(),
             "checks": [] if verdict is None else [c.as_dict() for c in verdict.checks],
             "resim_final_error": dict(self.resim_final_error),

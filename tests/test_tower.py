@@ -47,3 +47,27 @@ def test_tower_clearance_is_the_same_on_both_flat_models(tower, end):
 def test_bad_towers_are_refused(kwargs, match):
     with pytest.raises(ProblemError, match=match):
         InitialState(**kwargs)
+
+
+def test_the_output_states_the_tower(tmp_path, capsys):
+    """The JSON and the text report say where the vertical rise ended."""
+    import json
+
+    from ascent_opt.cli import main
+
+    text = (tmp_path / "tower.toml")
+    p = load_problem("ascent200")
+    from ascent_opt.problem import resolve_problem_path
+
+    body = resolve_problem_path("ascent200").read_text().replace(
+        'model = "flat"', 'model = "cartesian"').replace("[initial]",
+                                                          "[initial]\ntower_height = 50.0")
+    text.write_text(body)
+    assert p.initial.speed == 10.0  # the file's own start, kept
+    assert main(["solve", str(text), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["tower_clearance"]["until"] == "altitude"
+    assert doc["tower_clearance"]["value"] == pytest.approx(50.0)
+    assert doc["phases"][0]["name"] == "tower_clearance"
+    assert main(["solve", str(text)]) == 0
+    assert "vertical rise clearing the tower: to 50 m altitude" in capsys.readouterr().out
