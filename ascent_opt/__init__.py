@@ -1,6 +1,6 @@
 """ascent_opt: launch-vehicle ascent trajectories from one CasADi model.
 
-The equations of motion are written once (:mod:`ascent_opt.dynamics`); the
+The equations of motion are written once (:mod:`ascent_opt.models.dynamics`); the
 simulator (:func:`simulate`) and the direct-collocation optimizer
 (:func:`solve`, IPOPT) both call them. :func:`compare` puts the free-steering
 optimum beside the best gravity turn; :mod:`ascent_opt.plotting` draws flights
@@ -9,11 +9,13 @@ and solutions (imported on demand: ``from ascent_opt.plotting import dashboard``
 :func:`define_model` makes a model of the user's own equations.
 """
 
-from .atmosphere import Atmosphere
 from .compare import Comparison, compare
-from .dynamics import register_model
 from .earth import Earth, LaunchSite, launch_site_velocity
-from .optimize import Solution, SolveError, solve
+from .models.atmosphere import Atmosphere
+from .models.dynamics import register_model
+from .models.usermodel import define_model
+from .nlp.optimize import Solution, SolveError, solve
+from .nlp.transcription import HermiteSimpson, Radau, Trapezoidal
 from .problem import (
     Guidance,
     InitialState,
@@ -24,9 +26,7 @@ from .problem import (
     load_problem,
 )
 from .results import LoadedResult, load_result, save_result
-from .simulate import simulate
-from .transcription import HermiteSimpson, Radau, Trapezoidal
-from .usermodel import define_model
+from .simulation.simulate import simulate
 from .validation import ProblemError
 from .vehicle import Stage, Vehicle
 

@@ -21,7 +21,7 @@ see :mod:`ascent_opt.results`); ``--plot`` saves the dashboard of
 :func:`ascent_opt.plotting.dashboard` (``validate``: the model inputs).
 
 Exit status: 0 only on a verified result (a flight that ended as planned; a solve whose
-independent re-flight meets every path limit and target, see :mod:`ascent_opt.verify`),
+independent re-flight meets every path limit and target, see :mod:`ascent_opt.nlp.verify`),
 1 when it is not (a flight that hit the ground; a solve that is *inaccurate* or *failed*;
 for ``compare``: any candidate; the JSON is still printed with ``"success": false``, the
 ``outcome`` and the reasons, and the table marks the column), 2 on bad input (an invalid
@@ -42,10 +42,10 @@ import sys
 import textwrap
 from pathlib import Path
 
+from .models.signals import surface_unit, unit_text
 from .problem import bundled_problems, load_problem, resolve_problem_path
 from .results import SUMMARY_SERIES, dumps, jsonable, surface_units
 from .results import result_document as _result_document
-from .signals import surface_unit, unit_text
 from .validation import ProblemError
 
 PROG = "ascent-opt"
@@ -235,11 +235,11 @@ def _ipopt(args):
 
 
 def _method(args, problem):
-    from .transcription import HermiteSimpson, Radau, Trapezoidal
+    from .nlp.transcription import HermiteSimpson, Radau, Trapezoidal
 
     if args.nodes is not None and args.nodes < 1:
         raise _BadInput(f"--nodes {args.nodes}: must be a positive integer")
-    from .optimize import default_method
+    from .nlp.optimize import default_method
 
     kind = args.method or default_method(problem).name
     if kind in ("hs", "hs-midpoint"):
@@ -254,7 +254,7 @@ def _method(args, problem):
 
 def _check_memory(args, problem, method):
     """Refuse a mesh whose NLP would not fit in this machine's memory, with the estimate."""
-    from .simulate import model_for
+    from .simulation.simulate import model_for
 
     model = model_for(problem)
     phases = len(problem.vehicle.stages) * 2 + 1
@@ -274,7 +274,7 @@ def _check_memory(args, problem, method):
 
 
 def _cmd_simulate(args) -> int:
-    from .simulate import simulate  # imported here so 'list' and 'validate' stay fast
+    from .simulation.simulate import simulate  # imported here so 'list' and 'validate' stay fast
 
     problem, source = _load(args.problem)
     _check_outputs(args, source)
@@ -299,7 +299,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_solve(args) -> int:
-    from .optimize import solve
+    from .nlp.optimize import solve
 
     problem, source = _load(args.problem)
     _check_outputs(args, source)

@@ -1,9 +1,9 @@
 """Side-by-side comparisons: the free-steering optimum against gravity turns, and loss sweeps.
 
 :func:`compare` solves one problem three ways on the same model, from the same mesh (each
-refined until its re-flight verifies it, see :func:`~ascent_opt.optimize.solve`):
+refined until its re-flight verifies it, see :func:`~ascent_opt.nlp.optimize.solve`):
 
-* ``free steering``: :func:`~ascent_opt.optimize.solve` with ``steering="free"``,
+* ``free steering``: :func:`~ascent_opt.nlp.optimize.solve` with ``steering="free"``,
   the thrust angle a control at every node;
 * ``best gravity turn``: ``steering="gravity_turn"``, the optimizer picks only the
   pitch-over speed V_po, the kick angle delta and the throttle (alpha = 0 after the kick),
@@ -30,15 +30,15 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from .atmosphere import Atmosphere
 from .earth import Earth
-from .losses import LossBudget
-from .optimize import Solution, solve
+from .models.atmosphere import Atmosphere
+from .models.signals import NONDIMENSIONAL, nondimensional, surface_unit
+from .nlp.optimize import Solution, solve
 from .phases import plan_phases
 from .problem import Guidance, Problem, parse_objective, to_dict
 from .results import SUMMARY_SERIES, objective_unit, surface_units
-from .signals import NONDIMENSIONAL, nondimensional, surface_unit
-from .simulate import model_for, simulate
+from .simulation.losses import LossBudget
+from .simulation.simulate import model_for, simulate
 from .validation import ProblemError
 from .vehicle import Stage, Vehicle
 
@@ -62,7 +62,7 @@ class ComparisonRow:
     label: str
     steering: str
     success: bool
-    outcome: str  # verified, inaccurate, failed (ascent_opt.verify)
+    outcome: str  # verified, inaccurate, failed (ascent_opt.nlp.verify)
     status: str
     objective: float
     final_mass: float
@@ -84,7 +84,7 @@ class ComparisonRow:
 
     @classmethod
     def from_solution(cls, label, sol):
-        """The row of a solved (or failed) :class:`~ascent_opt.optimize.Solution`."""
+        """The row of a solved (or failed) :class:`~ascent_opt.nlp.optimize.Solution`."""
         t_q, q, h_q = _peak(sol, "dynamic_pressure")
         t_n, n, h_n = _peak(sol, "load_factor")
         _, n_axial, _ = _peak(sol, "load_factor_axial")
@@ -148,7 +148,7 @@ class Comparison:
 
     @property
     def solutions(self):
-        """The :class:`~ascent_opt.optimize.Solution` of each row, in order."""
+        """The :class:`~ascent_opt.nlp.optimize.Solution` of each row, in order."""
         return tuple(r.solution for r in self.rows)
 
     @property
@@ -326,12 +326,12 @@ def compare(problem: Problem, hand_picked=None, method=None, pitchover_starts=PI
         deg) or a pair ``(speed, angle)``. Solved as a gravity turn with both pinned; only
         the throttle is free.
     method : transcription, optional
-        As for :func:`~ascent_opt.optimize.solve` (default: its default mesh).
+        As for :func:`~ascent_opt.nlp.optimize.solve` (default: its default mesh).
     pitchover_starts : sequence of float
         Pinned pitch-over speeds the best gravity turn also starts from
         (:func:`best_gravity_turn`); ``()`` for the direct solve alone.
     **solve_options
-        Passed to every :func:`~ascent_opt.optimize.solve` call (``ipopt``, ``log_file``).
+        Passed to every :func:`~ascent_opt.nlp.optimize.solve` call (``ipopt``, ``log_file``).
 
     Returns
     -------

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import gravity
+from .models import gravity
 from .validation import finite, in_range, non_negative, plain_numbers, positive
 
 

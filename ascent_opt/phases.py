@@ -3,7 +3,7 @@
 from dataclasses import dataclass
 
 from .problem import Problem
-from .simulate import model_for
+from .simulation.simulate import model_for
 from .validation import ProblemError
 
 

@@ -7,12 +7,12 @@ pyplot: no global figure, no ``plt.show()``; save with ``fig.savefig(path)`` or 
 Jupyter display the returned Figure.
 
 Axis labels and units come from the model's signal tables
-(:mod:`ascent_opt.dynamics`: ``Model.states``, ``controls``, ``outputs``), shown through
-the one rule of every surface, :func:`ascent_opt.signals.surface_unit` with
+(:mod:`ascent_opt.models.dynamics`: ``Model.states``, ``controls``, ``outputs``), shown through
+the one rule of every surface, :func:`ascent_opt.models.signals.surface_unit` with
 ``display=True``: deg for rad, g0 for load factors, kPa for Pa, km for lengths, t for
 large masses; a nondimensional problem's axes say "nondimensional".
 
-A :class:`~ascent_opt.optimize.Solution` is drawn as its CVODES re-flight (line) with
+A :class:`~ascent_opt.nlp.optimize.Solution` is drawn as its CVODES re-flight (line) with
 the collocation points as markers: the markers are what IPOPT saw, the line is what
 the vehicle would fly with the optimal controls.
 """
@@ -27,11 +27,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.transforms import blended_transform_factory
 
-from .losses import LOSS_SERIES, LossBudget
+from .models.signals import Signal, nondimensional, surface_unit, unit_text
 from .pathlimits import active
 from .results import EXTRA_SIGNALS, series_signals
-from .signals import Signal, nondimensional, surface_unit, unit_text
-from .trajectory import Trajectory
+from .simulation.losses import LOSS_SERIES, LossBudget
+from .simulation.trajectory import Trajectory
 
 #: rc settings of every figure made here (applied while drawing, never globally).
 STYLE = {
@@ -70,7 +70,7 @@ def signals(kind="flat"):
 
 def display_unit(name, unit, values=None, nondimensional=False):
     """``(display unit, factor)``: SI value times factor is the plotted value
-    (:func:`ascent_opt.signals.surface_unit` with ``display=True``)."""
+    (:func:`ascent_opt.models.signals.surface_unit` with ``display=True``)."""
     return surface_unit(name, unit, display=True, nondimensional=nondimensional, values=values)
 
 
@@ -210,7 +210,7 @@ def _planar(kind):
 
 
 def _model_class(kind):
-    from .dynamics import default_model
+    from .models.dynamics import default_model
 
     return type(default_model(kind))
 
@@ -232,7 +232,7 @@ def _phase_series(ph, name, kind):
 def _flights(items, labels):
     """Normalize Trajectory / Solution / Comparison arguments into ``_Flight`` objects."""
     from .compare import Comparison, method_text
-    from .optimize import Solution
+    from .nlp.optimize import Solution
 
     expanded = []
     for item in items:
@@ -352,7 +352,7 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
         Figure title (default: the problem name, when known).
     problem : Problem, optional
         The problem of items that do not carry one (a simulated Trajectory): its limits
-        and whether its axes are nondimensional (:func:`ascent_opt.signals.nondimensional`).
+        and whether its axes are nondimensional (:func:`ascent_opt.models.signals.nondimensional`).
 
     Panels: altitude vs downrange distance; speed; flight-path angle gamma and pitch
     attitude theta = gamma + alpha; angle of attack; dynamic pressure q with q_max;
@@ -675,8 +675,8 @@ def plot_drag_loss_vs_thrust_to_weight(tw_values, drag_parameter=2e-4, stop_alti
 def plot_problem(problem):
     """The inputs of ``problem`` as a Figure: C_D(Mach) and thrust(altitude) per stage,
     air density and speed of sound against altitude (the models the flight will use)."""
-    from .aero import drag_coefficient_model
-    from .propulsion import thrust
+    from .models.aero import drag_coefficient_model
+    from .models.propulsion import thrust
 
     h = np.linspace(0.0, 100e3, 401)
     with rc_context(STYLE):

@@ -12,9 +12,9 @@ from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
 from importlib import resources
 from pathlib import Path
 
-from . import dynamics
-from .atmosphere import Atmosphere
 from .earth import Earth, LaunchSite
+from .models import dynamics
+from .models.atmosphere import Atmosphere
 from .validation import (
     ProblemError,
     finite,
@@ -137,7 +137,7 @@ class Limits:
 @dataclass(frozen=True)
 class Verification:
     """How closely the independent re-flight of an optimum must meet the problem for the
-    solve to count as verified (see :mod:`ascent_opt.verify`).
+    solve to count as verified (see :mod:`ascent_opt.nlp.verify`).
 
     Parameters
     ----------

@@ -3,7 +3,7 @@ Solution, its units table, its JSON encoder, and the JSON and CSV files written 
 
 Inside, every number is SI with angles in radians. Every user surface shows the same
 numbers in the problem's units (the units of the problem files: SI, angles in degrees,
-load factors in g0), through :func:`ascent_opt.signals.surface_unit`, one rule for the
+load factors in g0), through :func:`ascent_opt.models.signals.surface_unit`, one rule for the
 JSON documents, the CSV files, the text tables (:mod:`ascent_opt.cli`,
 :meth:`ascent_opt.compare.Comparison.table`, which also show km and kPa) and the plots:
 
@@ -24,7 +24,7 @@ Files (:func:`save_result`):
   comment lines (``pandas.read_csv(path, comment="#")`` reads the table alone).
 
 :func:`load_result` reads either back (also the version 1 files, SI and radians) into a
-:class:`LoadedResult`, an immutable :class:`~ascent_opt.trajectory.Trajectory` with the
+:class:`LoadedResult`, an immutable :class:`~ascent_opt.simulation.trajectory.Trajectory` with the
 same series and summary in SI and radians.
 """
 
@@ -41,12 +41,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import dynamics
-from .losses import LOSS_SERIES, LossBudget
+from .models import dynamics
+from .models.signals import Signal, nondimensional, surface_unit, table
 from .pathlimits import by_field, peaks
 from .problem import Problem, parse_objective, problem_from_dict, to_dict
-from .signals import Signal, nondimensional, surface_unit, table
-from .trajectory import Event, Trajectory
+from .simulation.losses import LOSS_SERIES, LossBudget
+from .simulation.trajectory import Event, Trajectory
 
 FORMAT = "ascent_opt.result"
 VERSION = 2  # 2: surface units (angles in degrees), the summary at the top level
@@ -113,7 +113,7 @@ def signal_table(kind="flat"):
     phase, speed, pitch attitude) and every summary entry of :data:`SUMMARY_SERIES`,
     whose unit is the unit of the series it is a value of (``final_flight_path_angle``:
     rad, ``max_load_factor``: ``-``), all from the model's signal tables. The surfaces
-    show them through :func:`ascent_opt.signals.surface_unit` (:func:`surface_units`).
+    show them through :func:`ascent_opt.models.signals.surface_unit` (:func:`surface_units`).
     """
     series, rest = _signal_rows(kind)
     return {s.name: s for s in (*series, *rest)}
@@ -135,7 +135,7 @@ def _signal_rows(kind):
 def surface_units(kind="flat", nondimensional=False, display=False):
     """``{name: surface unit}`` of every entry of :func:`signal_table` (``"deg"`` for
     rad, ``"g0"`` for load factors; ``display``: km, kPa; ``nondimensional``: see
-    :func:`ascent_opt.signals.surface_unit`)."""
+    :func:`ascent_opt.models.signals.surface_unit`)."""
     return {name: surface_unit(name, s.unit, display=display, nondimensional=nondimensional)[0]
             for name, s in signal_table(kind).items()}
 
@@ -156,7 +156,7 @@ def objective_unit(objective):
 
 def _split(obj, need_flight=True):
     """``(kind, flown trajectory or None, solution or None, problem or None)``."""
-    from .optimize import Solution
+    from .nlp.optimize import Solution
 
     if isinstance(obj, Solution):
         if obj.resimulation is None and need_flight:
@@ -268,7 +268,7 @@ def result_document(obj, problem=None, source=None, series=True):
     with ``series=False``, :func:`save_result` writes it whole. Angles are in degrees,
     load factors in g0, everything else SI (the problem's units); ``units`` states the
     unit of every entry (``"nondimensional"`` for lengths, speeds, times and masses of a
-    nondimensional problem, see :func:`ascent_opt.signals.nondimensional`).
+    nondimensional problem, see :func:`ascent_opt.models.signals.nondimensional`).
 
     Keys: ``format``, ``version``, ``kind`` (trajectory / solution), ``model``,
     ``problem`` (its name), ``description``, ``source`` (where it came from),
@@ -414,7 +414,7 @@ def write_atomic(path, text):
 
 @dataclass(frozen=True)
 class NodeSeries:
-    """Collocation nodes of one saved phase (see :class:`~ascent_opt.optimize.PhaseResult`)."""
+    """Collocation nodes of one saved phase (see :class:`~ascent_opt.nlp.optimize.PhaseResult`)."""
 
     name: str
     time: np.ndarray

@@ -1,12 +1,13 @@
-"""Benchmark: ``ascent_opt.simulate`` against scipy ``solve_ivp`` on the same flight.
+"""Benchmark: ``ascent_opt.simulation.simulate`` against scipy ``solve_ivp`` on the same flight.
 
 A two-stage flat-earth gravity turn (stage 1: 20 t dry, 230 t propellant, 5.5 MN vacuum /
 5.0 MN sea-level thrust, Isp 300 s; stage 2: 4 t dry, 40 t propellant, 0.8 MN, Isp 340 s;
 5 t payload; C_D(Mach) table, S = 10 m^2; exponential atmosphere; vertical rise to 60 m/s,
 3 deg kick) is flown by
 
-* ``ascent_opt.simulate`` (CasADi model Function, CVODES Adams, rtol = atol = TOL on scaled
-  states, 201 output points per segment, events located by an Illinois iteration), and
+* ``ascent_opt.simulation.simulate`` (CasADi model Function, CVODES Adams,
+  rtol = atol = TOL on scaled states, 201 output points per segment, events located by an
+  Illinois iteration), and
 * ``scipy.integrate.solve_ivp`` (RK45 and LSODA, rtol 1e-8) on a numpy copy of the same
   right-hand side written below, with terminal events for the pitch-over speed, burn-out and
   ground impact and the same output grid (201 points per segment).
@@ -28,10 +29,10 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ascent_opt.atmosphere import Atmosphere
 from ascent_opt.earth import Earth
+from ascent_opt.models.atmosphere import Atmosphere
 from ascent_opt.problem import Guidance, Problem
-from ascent_opt.simulate import N_GRID, TOL, simulate
+from ascent_opt.simulation.simulate import N_GRID, TOL, simulate
 from ascent_opt.vehicle import Stage, Vehicle
 
 CD_TABLE = ((0.0, 0.30), (0.8, 0.32), (1.0, 0.45), (1.2, 0.50), (2.0, 0.38), (4.0, 0.28),

@@ -13,7 +13,7 @@
 # %% [markdown]
 # # 02 · Where the velocity goes
 #
-# Every flight in `ascent_opt` carries a closed speed budget (`ascent_opt.losses`):
+# Every flight in `ascent_opt` carries a closed speed budget (`ascent_opt.simulation.losses`):
 #
 # $$V_f - V_0 = \underbrace{\int \frac{T}{m}\,dt}_{\text{ideal}}
 #   - \underbrace{\int g \sin\gamma\,dt}_{\text{gravity}}

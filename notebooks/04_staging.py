@@ -27,7 +27,7 @@
 import numpy as np
 
 from ascent_opt import HermiteSimpson, Radau, load_problem, simulate, solve
-from ascent_opt.orbit import elements_from_state
+from ascent_opt.models.orbit import elements_from_state
 from ascent_opt.compare import BEST_GRAVITY_TURN, FREE, compare
 from ascent_opt.plotting import dashboard
 

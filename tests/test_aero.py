@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ascent_opt.aero import drag_coefficient_model, dynamic_pressure, mach_number
+from ascent_opt.models.aero import drag_coefficient_model, dynamic_pressure, mach_number
 from ascent_opt.problem import load_problem
 
 TABLES = [

@@ -1,4 +1,4 @@
-"""Tests of ascent_opt.atmosphere against the published US Standard Atmosphere 1976.
+"""Tests of ascent_opt.models.atmosphere against the published US Standard Atmosphere 1976.
 
 Source of the published rows: *U.S. Standard Atmosphere, 1976*, NOAA-S/T 76-1562 /
 NASA-TM-X-74335, Table I (geometric altitude, SI units), values as printed (5 significant
@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ascent_opt.atmosphere import (
+from ascent_opt.models.atmosphere import (
     Atmosphere,
     exponential_density,
     exponential_pressure,

@@ -13,8 +13,9 @@ import tomllib
 
 import pytest
 
-from ascent_opt.atmosphere import Atmosphere
 from ascent_opt.earth import Earth, LaunchSite
+from ascent_opt.models.atmosphere import Atmosphere
+from ascent_opt.nlp.transcription import HermiteSimpson, Radau, Trapezoidal
 from ascent_opt.problem import (
     Guidance,
     Limits,
@@ -24,7 +25,6 @@ from ascent_opt.problem import (
     problem_from_dict,
     resolve_problem_path,
 )
-from ascent_opt.transcription import HermiteSimpson, Radau, Trapezoidal
 from ascent_opt.validation import ProblemError
 from ascent_opt.vehicle import Stage, Vehicle
 

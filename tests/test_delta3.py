@@ -13,7 +13,7 @@ import pytest
 
 from ascent_opt import HermiteSimpson, Radau, load_problem, solve
 from ascent_opt.cli import main
-from ascent_opt.orbit import elements_from_state
+from ascent_opt.models.orbit import elements_from_state
 
 REFERENCE_MASS = 7529.712  # kg, Betts 2010 Ex. 6.15
 REFERENCE_TIME = 924.139  # s

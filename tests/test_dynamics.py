@@ -1,4 +1,4 @@
-"""Tests of the model Functions in :mod:`ascent_opt.dynamics`.
+"""Tests of the model Functions in :mod:`ascent_opt.models.dynamics`.
 
 Oracles: Stengel, Princeton MAE 342, "Launch Vehicle Design: Trajectories and Aerodynamics"
 (slides "Simplified launch trajectory equations of motion", "Aerodynamic forces",
@@ -13,9 +13,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ascent_opt import dynamics
-from ascent_opt.atmosphere import Atmosphere
 from ascent_opt.earth import Earth, LaunchSite, local_frame, pad_state
+from ascent_opt.models import dynamics
+from ascent_opt.models.atmosphere import Atmosphere
 
 #: A C_D(Mach) table with a transonic rise (exercises the B-spline and its smooth clamp).
 CD_TABLE = ((0.0, 0.30), (0.8, 0.32), (1.0, 0.45), (1.2, 0.50), (2.0, 0.38), (4.0, 0.28),

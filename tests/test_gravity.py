@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ascent_opt.gravity import (
+from ascent_opt.models.gravity import (
     MU_EARTH,
     OMEGA_EARTH,
     R_EARTH,
@@ -49,9 +49,9 @@ def test_centrifugal_term_of_the_lecture():
 
 def test_round_model_uses_j2_when_asked():
     """The round model's gravity changes by the J2 term when Earth.j2 > 0."""
-    from ascent_opt.atmosphere import Atmosphere
-    from ascent_opt.dynamics import round_model
     from ascent_opt.earth import Earth
+    from ascent_opt.models.atmosphere import Atmosphere
+    from ascent_opt.models.dynamics import round_model
 
     x = ca.DM([R_EARTH + 5e5, 0, 0, 0, 7600.0, 0, 1000.0])
     u, p = ca.DM([0, 1, 0, 0]), ca.DM([0, 1, 0, 0, 0])

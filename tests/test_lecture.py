@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from ascent_opt.atmosphere import Atmosphere
 from ascent_opt.earth import Earth, LaunchSite, launch_site_velocity
+from ascent_opt.models.atmosphere import Atmosphere
 from ascent_opt.problem import Guidance, Problem
-from ascent_opt.simulate import model_for, simulate, stage_parameters
+from ascent_opt.simulation.simulate import model_for, simulate, stage_parameters
 from ascent_opt.vehicle import Stage, Vehicle
 
 G = 9.807  # m/s^2, the lecture's g_o

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ascent_opt import HermiteSimpson, solve
-from ascent_opt.atmosphere import Atmosphere
+from ascent_opt.models.atmosphere import Atmosphere
 from ascent_opt.problem import Guidance, Problem, Target
 from ascent_opt.vehicle import Stage, Vehicle
 

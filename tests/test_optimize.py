@@ -1,4 +1,4 @@
-"""Tests of :func:`ascent_opt.optimize.solve`: published and analytic optima, agreement between
+"""Tests of :func:`ascent_opt.nlp.optimize.solve`: published and analytic optima, agreement between
 transcriptions, convergence order, active and infeasible limits, costates, warm starts, CLI.
 
 References and tolerances
@@ -45,7 +45,7 @@ from ascent_opt import (
     solve,
 )
 from ascent_opt.problem import PROBLEMS_DIR
-from ascent_opt.simulate import model_for, stage_parameters
+from ascent_opt.simulation.simulate import model_for, stage_parameters
 
 COPS_GODDARD_HF = 1.01283  # Dolan, More, Munson (2004)
 ASCENT200_VF = 5102.4  # m/s, peer README (CasADi Opti, rockit, dymos agree to < 0.01 %)
@@ -505,7 +505,7 @@ def test_warm_start_from_gravity_turn(ascent, free_hs, gravity_turn):
 
 
 def test_solving_twice_is_deterministic_and_leaves_inputs_alone(ascent, free_hs):
-    from ascent_opt import optimize
+    from ascent_opt.nlp import optimize
 
     before = dict(optimize.DEFAULT_IPOPT)
     again = solve(ascent, MESH, ipopt={"tol": 1e-8})
@@ -626,7 +626,7 @@ def test_columnwise_point_function_equals_the_mapped_one(name):
     """The NLP evaluates the point function as elementwise MX operations on whole rows;
     at random states and controls that is the mapped Function to rounding (flat model
     with wind-free exponential air, US76 + C_D table, round Earth)."""
-    from ascent_opt import points
+    from ascent_opt.nlp import points
 
     problem = load_problem(name)
     model = model_for(problem, 0)
@@ -667,7 +667,7 @@ def test_vertical_staged_flight_links_held_states_once():
 def test_iteration_count_is_zero_when_ipopt_stops_before_iterating():
     """An overconstrained NLP (two equalities, one variable): IPOPT returns
     Not_Enough_Degrees_Of_Freedom at once and CasADi leaves iter_count unset."""
-    from ascent_opt.optimize import iteration_count
+    from ascent_opt.nlp.optimize import iteration_count
 
     x = ca.SX.sym("x")
     nlp = {"x": x, "f": x**2, "g": ca.vertcat(x - 1, x - 2)}
@@ -684,7 +684,7 @@ def test_thrust_direction_renormalization_is_finite_at_zero():
     """The round model's thrust direction is renormalized at the points; a zero iterate
     gives a finite value and finite derivatives (no raw sqrt of zero), and a unit vector
     comes back unchanged to 1e-12."""
-    from ascent_opt.simulate import model_for
+    from ascent_opt.simulation.simulate import model_for
 
     u = ca.MX.sym("u", 4, 2)
     out = model_for(load_problem("delta3")).unit_controls(u)
@@ -709,7 +709,7 @@ def sim_state_sample(problem, model, rng, n):
 def test_vertical_phase_holds_gamma_and_range_as_constants():
     """A vertical phase collocates (V, h, m) only: gamma and range are constants of the
     phase, not decision variables, yet the solution reports all five states."""
-    from ascent_opt import optimize
+    from ascent_opt.nlp import optimize
 
     goddard = load_problem("goddard_cops")
     n = 50

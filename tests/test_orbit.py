@@ -7,7 +7,7 @@ import pytest
 
 from ascent_opt import load_problem
 from ascent_opt.earth import launch_azimuth
-from ascent_opt.orbit import (
+from ascent_opt.models.orbit import (
     elements_from_state,
     orbit_target_vectors,
     perifocal_axes,

@@ -96,8 +96,8 @@ def test_signal_labels_carry_display_units():
 def test_display_units_are_the_surface_units():
     """Plots use the one units rule of every surface: deg for rad, g0 for load factors,
     and for reading km and kPa; a nondimensional problem's axes say so."""
+    from ascent_opt.models.signals import surface_unit
     from ascent_opt.plotting import display_unit
-    from ascent_opt.signals import surface_unit
 
     for name, unit in (("gamma", "rad"), ("load_factor", "-"), ("altitude", "m"),
                        ("dynamic_pressure", "Pa"), ("q_alpha", "Pa rad"), ("V", "m/s")):

@@ -8,8 +8,8 @@ import pickle
 
 import pytest
 
-from ascent_opt.atmosphere import Atmosphere
 from ascent_opt.earth import Earth
+from ascent_opt.models.atmosphere import Atmosphere
 from ascent_opt.problem import (
     Guidance,
     Limits,
@@ -383,7 +383,7 @@ def test_to_dict_round_trips_every_bundled_problem():
 
 
 def test_every_model_name_has_a_model():
-    from ascent_opt import dynamics
+    from ascent_opt.models import dynamics
     from ascent_opt.problem import MODELS
 
     assert MODELS == tuple(dynamics.MODELS) == tuple(dynamics.DEFAULTS)

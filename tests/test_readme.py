@@ -61,7 +61,7 @@ def test_picture_and_links_exist():
 
 def test_user_model_block_runs(monkeypatch, tmp_path):
     """The README's own-model example defines, solves and verifies a model."""
-    from ascent_opt import dynamics
+    from ascent_opt.models import dynamics
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(dynamics, "MODELS", dict(dynamics.MODELS))

@@ -1,8 +1,10 @@
-"""Tests of :func:`ascent_opt.simulate.simulate`: loss budget, events, results, determinism.
+"""Tests of :func:`ascent_opt.simulation.simulate.simulate`: loss budget, events, results,
+determinism.
 
 Oracles: the speed budget V_f - V_0 = ideal - gravity - drag - steering (+ rotation) of
-:mod:`ascent_opt.losses` (exact for the model, so it closes to integration error), the burn
-time propellant / mass flow, and the event definitions of :mod:`ascent_opt.simulate`.
+:mod:`ascent_opt.simulation.losses` (exact for the model, so it closes to integration
+error), the burn time propellant / mass flow, and the event definitions of
+:mod:`ascent_opt.simulation.simulate`.
 """
 
 import concurrent.futures
@@ -15,9 +17,9 @@ import numpy as np
 import pytest
 
 from ascent_opt.earth import Earth, LaunchSite
-from ascent_opt.losses import LOSS_SERIES
 from ascent_opt.problem import Guidance, Problem
-from ascent_opt.simulate import model_for, simulate, stage_parameters
+from ascent_opt.simulation.losses import LOSS_SERIES
+from ascent_opt.simulation.simulate import model_for, simulate, stage_parameters
 from ascent_opt.validation import ProblemError
 from ascent_opt.vehicle import Stage, Vehicle
 
@@ -149,7 +151,7 @@ def test_event_locator_returns_exact_root():
     """On g(dt) = dt - 0.25 sampled on a grid the locator returns 0.25: the cubic through
     the grid values is exact for a linear g, and an exact hit g = 0 ends the search on the
     root, not on a bracket end."""
-    from ascent_opt.simulate import _locate
+    from ascent_opt.simulation.simulate import _locate
 
     def g_at(dt):
         return dt - 0.25, np.array([[dt]]), np.array([[dt]])

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from ascent_opt import bundled_problems, load_problem
-from ascent_opt.reflight import _reflight_outcome
-from ascent_opt.simulate import (
+from ascent_opt.simulation.reflight import _reflight_outcome
+from ascent_opt.simulation.simulate import (
     Flight,
     SimulationError,
     _impossible,

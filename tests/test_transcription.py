@@ -1,4 +1,4 @@
-"""Tests of :mod:`ascent_opt.transcription`: node layouts, quadrature, differentiation, defects.
+"""Tests of :mod:`ascent_opt.nlp.transcription`: node layouts, quadrature, differentiation, defects.
 
 No IPOPT: every check calls ``method.discretize(X, U, T, evaluate)`` on known ODEs with the exact
 solution (or a linear solve of the defect equations) and compares with analytic answers.
@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ascent_opt.transcription import Discretization, HermiteSimpson, Radau, Trapezoidal
+from ascent_opt.nlp.transcription import Discretization, HermiteSimpson, Radau, Trapezoidal
 
 SQ6 = math.sqrt(6.0)
 RADAU_IIA = {  # Hairer & Wanner (1996), Table IV.5.5 / IV.5.6

@@ -1,4 +1,4 @@
-"""User-written models (:mod:`ascent_opt.usermodel`): the bundled Cartesian plane written
+"""User-written models (:mod:`ascent_opt.models.usermodel`): the bundled Cartesian plane written
 from scratch by a user, with a quadratic drag law of its own, flies, solves, closes its
 loss budget, exports and plots exactly as the bundled model does; a Mars ascent with its
 own air and gravity is solved and verified; a bad definition names the field."""
@@ -22,13 +22,13 @@ from ascent_opt import (
     Target,
     Vehicle,
     define_model,
-    dynamics,
     load_problem,
     load_result,
     save_result,
     simulate,
     solve,
 )
+from ascent_opt.models import dynamics
 
 STATES = {"x": "m", "y": "m", "vx": "m/s", "vy": "m/s", "m": "kg"}
 CONTROLS = {"throttle": "-", "theta": "rad"}

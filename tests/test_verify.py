@@ -1,7 +1,7 @@
 """A success is a verified answer: every solve's verdict comes from its independent CVODES
 re-flight, and nothing is called a success that the re-flight does not bear out.
 
-The re-flight checks here are written out independently of :mod:`ascent_opt.verify`
+The re-flight checks here are written out independently of :mod:`ascent_opt.nlp.verify`
 (straight from the re-flown series, the problem's limits and targets, and the orbit
 elements), so a bug in the verdict cannot hide a false success.
 """
@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 from ascent_opt import HermiteSimpson, Radau, Trapezoidal, load_problem, solve
-from ascent_opt.orbit import elements_from_state
+from ascent_opt.models.orbit import elements_from_state
+from ascent_opt.nlp.refine import interval_errors
+from ascent_opt.nlp.verify import OUTCOMES
 from ascent_opt.problem import Verification, bundled_problems
-from ascent_opt.refine import interval_errors
 from ascent_opt.validation import ProblemError
-from ascent_opt.verify import OUTCOMES
 
 TOL = Verification()  # the documented defaults: 1 %, 0.1 %, 0.1 deg
 
@@ -265,7 +265,7 @@ def test_every_path_limit_is_checked_on_the_reflight():
 
 
 def test_a_reflight_the_integrator_cannot_fly_is_inaccurate_not_an_exception(monkeypatch):
-    import ascent_opt.optimize as optimize
+    import ascent_opt.nlp.optimize as optimize
 
     def fails(solution):
         raise optimize.sim.SimulationError("integrator failed in phase burn at t = 1.0 s: "

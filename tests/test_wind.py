@@ -6,11 +6,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ascent_opt.atmosphere import Atmosphere
-from ascent_opt.dynamics import flat_model, round_model
 from ascent_opt.earth import Earth, LaunchSite, pad_state
+from ascent_opt.models.atmosphere import Atmosphere
+from ascent_opt.models.dynamics import flat_model, round_model
 from ascent_opt.problem import Guidance, Problem
-from ascent_opt.simulate import simulate
+from ascent_opt.simulation.simulate import simulate
 from ascent_opt.validation import ProblemError
 from ascent_opt.vehicle import Stage, Vehicle
 

@@ -36,9 +36,9 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..earth import Earth
 from . import aero, gravity, propulsion
 from .atmosphere import Atmosphere
-from .earth import Earth
 from .signals import Signal, names, table
 from .smooth import inv_speed, safe_norm
 
@@ -318,7 +318,7 @@ class RoundModel(Model):
 
     def initial_state(self, problem):
         """At rest on the pad (rotating with the Earth), at lift-off mass."""
-        from .earth import pad_state
+        from ..earth import pad_state
 
         r, v = pad_state(problem.site, self.earth)
         return np.concatenate([r, v, [problem.vehicle.liftoff_mass]])
@@ -339,7 +339,7 @@ class RoundModel(Model):
     def pitch_over(self, problem, x, angle_deg):
         """State after the kick: the air-relative velocity tilted ``angle_deg`` from
         vertical toward the launch azimuth, its magnitude kept."""
-        from .earth import local_frame
+        from ..earth import local_frame
 
         x = np.array(x, dtype=float)
         gam = math.radians(90.0 - angle_deg)
@@ -881,9 +881,9 @@ def register_model(name, builder, default=None):
     integrators by model). ``default() -> Model`` is the model with the default Earth and
     atmosphere, whose signal tables (names, units, labels) the results and plots read
     (:func:`default_model`); without it they raise an error saying so.
-    ``ascent_opt.usermodel.define_model`` registers the models users write.
+    ``ascent_opt.models.usermodel.define_model`` registers the models users write.
     """
-    from .validation import ProblemError, show
+    from ..validation import ProblemError, show
 
     if not isinstance(name, str) or not name.strip():
         raise ProblemError(f"model name = {show(name)}: must be a non-empty string")

@@ -1,11 +1,11 @@
 """The independent re-flight of an optimizer solution: its controls flown open loop from
-the initial state by CVODES (:mod:`ascent_opt.simulate`'s flight machinery), which the
-verdict (:mod:`ascent_opt.verify`) and the mesh refinement (:mod:`ascent_opt.refine`)
+the initial state by CVODES (:mod:`ascent_opt.simulation.simulate`'s flight machinery), which the
+verdict (:mod:`ascent_opt.nlp.verify`) and the mesh refinement (:mod:`ascent_opt.nlp.refine`)
 compare with the collocated solution."""
 
 import numpy as np
 
-from .signals import names
+from ..models.signals import names
 from .simulate import CONTROL_SAMPLES, Flight, initial_state, model_for, pitch_over, trajectory_of
 from .trajectory import Event, Trajectory
 

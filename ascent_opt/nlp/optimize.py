@@ -1,13 +1,13 @@
 """Optimal ascent by direct collocation of the model Functions, solved by IPOPT.
 
 The problem (:class:`~ascent_opt.problem.Problem`) says *what*; a transcription
-(:class:`~ascent_opt.transcription.HermiteSimpson` or
-:class:`~ascent_opt.transcription.Radau`) says *how*. :mod:`ascent_opt.nlp` assembles
+(:class:`~ascent_opt.nlp.transcription.HermiteSimpson` or
+:class:`~ascent_opt.nlp.transcription.Radau`) says *how*. :mod:`ascent_opt.nlp.assembly` assembles
 the NLP; this module solves it (IPOPT, its options checked, Ctrl-C honoured), reads the
 solution back (states, controls, loss budget, LGR costates), names what is violated when
 it fails (an elastic re-solve), and has the solution re-flown and verified
-(:mod:`ascent_opt.reflight`, :mod:`ascent_opt.verify`), refining the mesh until it is
-(:mod:`ascent_opt.refine`).
+(:mod:`ascent_opt.simulation.reflight`, :mod:`ascent_opt.nlp.verify`), refining the mesh until it is
+(:mod:`ascent_opt.nlp.refine`).
 """
 
 import contextlib
@@ -25,19 +25,20 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from . import points, reflight
-from . import simulate as sim
-from .dynamics import LOSS_RATES
-from .nlp import build, default_method, per_phase
-from .nlp import guess as cut_guess
-from .pathlimits import active
-from .phases import PhasePlan, plan_phases
-from .problem import STEERING, Problem
+from ..models.dynamics import LOSS_RATES
+from ..models.signals import names
+from ..pathlimits import active
+from ..phases import PhasePlan, plan_phases
+from ..problem import STEERING, Problem
+from ..simulation import reflight
+from ..simulation import simulate as sim
+from ..validation import ProblemError
+from . import points
+from .assembly import build, default_method, per_phase
+from .assembly import guess as cut_guess
 from .refine import refine_until_verified, solution_trajectory
-from .signals import names
 from .solution import PhaseResult, Solution, SolveError
 from .transcription import HermiteSimpson, Radau, Transcription, Trapezoidal
-from .validation import ProblemError
 from .verify import Verdict, failed, verify
 
 #: IPOPT defaults. The adaptive barrier update takes 17-33 iterations on the bundled
@@ -89,7 +90,7 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, targe
         ``mesh_history`` say how it went.
     mesh_tolerance : float
         Also refine until every interval's error estimate (the relative miss of an
-        explicit integration across it, :func:`ascent_opt.refine.interval_errors`)
+        explicit integration across it, :func:`ascent_opt.nlp.refine.interval_errors`)
         is below this.
     resimulate : bool
         Re-fly the optimum with CVODES and verify it (default). ``False`` leaves the
@@ -377,7 +378,7 @@ def iteration_count(stats, max_iter):
 
 def _solution(problem, method, steering, plan, built, res, status, converged, iters, build_s,
               solve_s):
-    from .losses import LossBudget
+    from ..simulation.losses import LossBudget
 
     z = np.asarray(res["x"]).ravel()
     values = built.values(z)

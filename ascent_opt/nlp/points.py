@@ -11,10 +11,10 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from . import simulate as sim
-from .dynamics import LOSS_RATES
-from .pathlimits import active
-from .problem import parse_objective
+from ..models.dynamics import LOSS_RATES
+from ..pathlimits import active
+from ..problem import parse_objective
+from ..simulation import simulate as sim
 
 
 @lru_cache(maxsize=128)

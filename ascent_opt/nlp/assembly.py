@@ -1,5 +1,5 @@
 """The NLP of an optimal ascent: decision variables, constraints and objective, assembled
-from the model Functions and a transcription (no solve; :mod:`ascent_opt.optimize`
+from the model Functions and a transcription (no solve; :mod:`ascent_opt.nlp.optimize`
 solves it).
 
 The phases follow the flight: an optional vertical rise (to the pitch-over speed V_po,
@@ -12,7 +12,7 @@ nodes (a vertical phase holds what the model says it holds, as constants), the t
 Every quantity IPOPT sees is scaled to order one here, from physical references and the
 simulated initial guess; the user never sees a scale. The NLP is MX: the model at all
 points of a phase is one elementwise operation per instruction of the point function
-(:func:`ascent_opt.points.columnwise`), as in a hand-vectorized transcription, so
+(:func:`ascent_opt.nlp.points.columnwise`), as in a hand-vectorized transcription, so
 derivatives are cheap to build and to evaluate.
 """
 
@@ -22,15 +22,15 @@ from dataclasses import dataclass, field, replace
 import casadi as ca
 import numpy as np
 
+from ..earth import launch_azimuth
+from ..models.dynamics import LOSS_RATES
+from ..models.signals import names
+from ..models.targets import final_conditions
+from ..pathlimits import active
+from ..phases import PhasePlan, plan_phases
+from ..problem import Problem, parse_objective
+from ..simulation import simulate as sim
 from . import points
-from . import simulate as sim
-from .dynamics import LOSS_RATES
-from .earth import launch_azimuth
-from .pathlimits import active
-from .phases import PhasePlan, plan_phases
-from .problem import Problem, parse_objective
-from .signals import names
-from .targets import final_conditions
 from .transcription import HermiteSimpson, Radau
 
 # ---------------------------------------------------------------- variables and constraints
@@ -272,7 +272,7 @@ def build(problem: Problem, method, steering=None, guess=None, elastic=False, ob
     ``elastic=True`` gives every path limit and target a non-negative slack and
     minimizes the slacks instead: the least violation of an infeasible problem, read back
     as named physical violations. ``objective`` is a callable of the final quantities (see
-    :func:`ascent_opt.optimize.solve`) replacing ``problem.objective``; ``targets`` a
+    :func:`ascent_opt.nlp.optimize.solve`) replacing ``problem.objective``; ``targets`` a
     callable of the same quantities giving ``{name: (expression, lower, upper)}``.
     """
     return _Assembly(problem, method, steering, guess, elastic, objective, targets).run()
@@ -533,7 +533,7 @@ class _Assembly:
 def check_targets(found):
     """``{name: (expression, lower, upper)}`` from a targets callable's result, bounds as
     floats (``lower == upper`` for an equality; +-inf for one side)."""
-    from .validation import ProblemError
+    from ..validation import ProblemError
 
     if not isinstance(found, dict):
         raise ProblemError(f"targets(q) returned {type(found).__name__}: give a dict "

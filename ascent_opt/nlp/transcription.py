@@ -16,7 +16,7 @@ takes any of them as an argument:
 
 Meshes are uniform by default; ``breaks`` (increasing, from 0 to 1) gives any
 mesh, and :meth:`refined` splits chosen intervals, which is how mesh refinement
-(:func:`ascent_opt.optimize.solve` with ``mesh_tolerance``) grows them.
+(:func:`ascent_opt.nlp.optimize.solve` with ``mesh_tolerance``) grows them.
 """
 
 import math
@@ -27,7 +27,7 @@ from functools import cached_property, lru_cache
 import casadi as ca
 import numpy as np
 
-from .validation import ProblemError, show
+from ..validation import ProblemError, show
 
 #: Most intervals (segments) a uniform mesh may be asked for: far beyond any NLP IPOPT solves.
 MAX_INTERVALS = 100_000

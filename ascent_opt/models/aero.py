@@ -46,7 +46,7 @@ def drag_coefficient_model(drag_coefficient):
 
     ``drag_coefficient`` is a constant or a table ``((mach, cd), ...)`` with at
     least 2 strictly increasing Mach numbers, interpolated by
-    :func:`~ascent_opt.smooth.rounded_table` (corners at most Mach 0.05 wide): smooth,
+    :func:`~ascent_opt.models.smooth.rounded_table` (corners at most Mach 0.05 wide): smooth,
     and never outside the table's values (a cubic spline through a sharp transonic
     peak overshoots, even below zero).
     """

@@ -12,11 +12,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from . import simulate as sim
-from .pathlimits import active
-from .reflight import control_law
-from .signals import names
-from .trajectory import Event, Trajectory
+from ..models.signals import names
+from ..pathlimits import active
+from ..simulation import simulate as sim
+from ..simulation.reflight import control_law
+from ..simulation.trajectory import Event, Trajectory
 
 #: One of two refinement passes must cut the worst miss (relative to its allowance) below
 #: this factor times the best before them, or the refinement has stalled.

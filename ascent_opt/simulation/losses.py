@@ -1,7 +1,7 @@
 """Velocity-loss accounting: where every m/s of the rocket's ideal delta-V went.
 
 Speed budget (each term an integral over the flight of a loss rate output by the
-model Functions in :mod:`ascent_opt.dynamics`)::
+model Functions in :mod:`ascent_opt.models.dynamics`)::
 
     final_speed - initial_speed = ideal - gravity - drag - steering   (+ rotation)
 

@@ -31,8 +31,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .smooth import hinge, rounded_table, smooth_clip, smooth_max, smooth_min
-from .validation import (
+from ..validation import (
     ProblemError,
     finite,
     non_negative,
@@ -41,6 +40,7 @@ from .validation import (
     show,
     table_rows,
 )
+from .smooth import hinge, rounded_table, smooth_clip, smooth_max, smooth_min
 
 __all__ = [
     "Atmosphere",

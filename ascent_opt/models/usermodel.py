@@ -31,11 +31,11 @@ simulator, free-steering and linear-tangent solves, the re-flight and its verdic
 closed loss budget, results files and plots (gravity turns fly in the simulator; as on the
 ``cartesian`` model the optimizer steers freely). Not supported: a thrust that does not
 point along the steering angle, more or other controls, 3-D or round-planet states
-(write a :class:`~ascent_opt.dynamics.Model` subclass and
-:func:`~ascent_opt.dynamics.register_model` it for those).
+(write a :class:`~ascent_opt.models.dynamics.Model` subclass and
+:func:`~ascent_opt.models.dynamics.register_model` it for those).
 
 Every output the equations do not give is derived from the roles (SI, the forms of
-:func:`ascent_opt.dynamics.cartesian_model`): with the velocity (v_x, v_y), the air
+:func:`ascent_opt.models.dynamics.cartesian_model`): with the velocity (v_x, v_y), the air
 velocity v_a = (v_x - w, v_y) (w the wind along downrange), the thrust direction
 d = (cos theta, sin theta) and the gravity g (down)::
 
@@ -60,12 +60,12 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..earth import Earth
+from ..validation import ProblemError, show
 from . import aero, dynamics, gravity, propulsion
 from .atmosphere import Atmosphere
 from .dynamics import COMMON_OUTPUTS, PARAMETERS, SPEED_EPS, Model, node_controls
-from .earth import Earth
 from .signals import Signal, names, table
-from .validation import ProblemError, show
 
 #: The names results, the verdict and plots read: the mass state and the throttle control.
 MASS, THROTTLE = "m", "throttle"
@@ -104,7 +104,7 @@ class ModelDefinition:
     """A user model as :func:`define_model` made it: signal tables, roles and equations.
 
     Called as ``definition(problem, drag_coefficient)`` it is the registry's builder
-    (:data:`ascent_opt.dynamics.MODELS`); :meth:`model` is the model of a problem."""
+    (:data:`ascent_opt.models.dynamics.MODELS`); :meth:`model` is the model of a problem."""
 
     name: str
     states: tuple  # Signals, in the order given with the mass last
@@ -148,7 +148,7 @@ def define_model(name, *, states, controls, equations, altitude, velocity, steer
         and the stage parameters (thrust_vac N, mass_flow kg/s, exit_area m^2,
         reference_area m^2, lift_curve_slope 1/rad); ``env`` is an :class:`Environment`.
         Every state needs its ``xdot``; outputs are optional (names of
-        :data:`ascent_opt.dynamics.COMMON_OUTPUTS`, ``gravity`` in m/s^2 down, or those
+        :data:`ascent_opt.models.dynamics.COMMON_OUTPUTS`, ``gravity`` in m/s^2 down, or those
         declared in ``outputs``), the rest are derived (see the module docstring). Called
         once per planet, atmosphere and drag coefficient; no Python ``if`` on symbols.
     altitude, steering, downrange : str
@@ -168,7 +168,7 @@ def define_model(name, *, states, controls, equations, altitude, velocity, steer
     Returns
     -------
     ModelDefinition
-        Also registered (:func:`ascent_opt.dynamics.register_model`); a name defined again
+        Also registered (:func:`ascent_opt.models.dynamics.register_model`); a name defined again
         is replaced (the signal tables of results and plots are read once per name and
         session: give a changed state or output set a new name).
 
@@ -402,7 +402,7 @@ class UserModel(Model):
 
 class _CartesianNames:
     """A user model seen through the ``cartesian`` model's state names (y, vx, vy), for
-    :func:`ascent_opt.targets.cartesian_conditions`."""
+    :func:`ascent_opt.models.targets.cartesian_conditions`."""
 
     def __init__(self, model):
         d = model.definition

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .pathlimits import active
-from .problem import parse_objective
-from .simulate import model_for
+from ..pathlimits import active
+from ..problem import parse_objective
+from ..simulation.simulate import model_for
 
 OUTCOMES = ("verified", "inaccurate", "failed", "unverified")
 
@@ -197,7 +197,7 @@ def user_target_checks(solution, flight, rel):
     fn = getattr(solution, "targets_function", None)
     if fn is None:
         return []
-    from .nlp import check_targets
+    from .assembly import check_targets
 
     out = []
     for name, (expr, lo, hi) in check_targets(fn(reflown_finals(solution, flight))).items():

@@ -1,4 +1,4 @@
-"""Forward simulation of an ascent from the model Functions in :mod:`ascent_opt.dynamics`.
+"""Forward simulation of an ascent from the model Functions in :mod:`ascent_opt.models.dynamics`.
 
 A flight is a sequence of segments (vertical rise, pitch-over, gravity turn,
 coast) integrated by CVODES in normalized time, each ending at its duration or
@@ -23,10 +23,10 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from . import dynamics
+from ..models import dynamics
+from ..models.signals import names
+from ..problem import Guidance, Problem
 from .losses import LOSS_SERIES, LossBudget
-from .problem import Guidance, Problem
-from .signals import names
 from .trajectory import Event, Trajectory
 
 N_GRID = 201  # output points per segment
@@ -171,7 +171,8 @@ class _Stop:
 @dataclass
 class Flight:
     """What has been flown so far: segments are flown onto it (:meth:`segment`), and
-    :func:`trajectory_of` makes the Trajectory (also used by :mod:`ascent_opt.reflight`)."""
+    :func:`trajectory_of` makes the Trajectory (also used by
+    :mod:`ascent_opt.simulation.reflight`)."""
 
     problem: Problem
     t: float

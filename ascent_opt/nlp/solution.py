@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import Problem
+from ..problem import Problem
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ class Solution:
 
     ``success`` is True only for a *verified* solution: IPOPT converged (``converged``)
     and the independent re-flight meets every path limit and target within the
-    problem's tolerances (:mod:`ascent_opt.verify`). ``outcome`` says which of
+    problem's tolerances (:mod:`ascent_opt.nlp.verify`). ``outcome`` says which of
     ``verified``, ``inaccurate``, ``failed`` or ``unverified`` it is.
     """
 
@@ -68,7 +68,7 @@ class Solution:
     resim_max_path_violation: float = math.nan
     mesh_errors: tuple = ()  # largest relative defect of an explicit integration, per phase
     mesh_history: tuple = ()  # (nodes, largest error, worst miss / allowed) per pass
-    verdict: object = None  # ascent_opt.verify.Verdict
+    verdict: object = None  # ascent_opt.nlp.verify.Verdict
     linear_tangent: tuple | None = None  # (a, b 1/s) of tan(theta) = a + b t, if flown
     refinement: str = ""  # how the mesh refinement ended, in words ("" if none)
     objective_function: object = field(default=None, repr=False)  # a callable objective
