@@ -532,21 +532,7 @@ class CartesianModel(Model):
         ``pitch_table`` theta from ``table`` rows (t s, theta deg), ``linear_tangent``
         tan(theta) = w1 + w2 t, ``controls`` / ``attitude`` node values
         (:func:`node_controls`). w[0] is the throttle."""
-        if kind in ("controls", "attitude"):
-            return node_controls(self, t, w, table)
-        if kind == "vertical":
-            theta = math.pi / 2
-        elif kind == "along":
-            v_air = self.air_velocity(x)
-            theta = ca.atan2(v_air[1], v_air[0] + SPEED_EPS)
-        elif kind == "pitch_rate":
-            theta = w[1] - w[2] * (t - w[3])
-        elif kind == "linear_tangent":
-            theta = ca.atan(w[1] + w[2] * t)
-        else:
-            times, pitch = zip(*table, strict=True)
-            theta = ca.interpolant("pitch", "linear", [list(times)], list(np.radians(pitch)))(t)
-        return ca.vertcat(w[0], theta)
+        return thrust_angle_law(self, kind, t, x, w, table)
 
     def final_quantities(self, x):
         """Target quantities of a numeric final state (SI, angles in deg)."""
@@ -578,6 +564,26 @@ class CartesianModel(Model):
 
 #: Regularization of the thrust-direction norm (finite, smooth derivatives at 0).
 DIRECTION_EPS = 1e-6
+
+
+def thrust_angle_law(model, kind, t, x, w, table):
+    """Controls ``(throttle, theta)`` of a steering law for a model whose steering control
+    is the thrust angle theta from the horizontal (see :meth:`CartesianModel.steering_law`)."""
+    if kind in ("controls", "attitude"):
+        return node_controls(model, t, w, table)
+    if kind == "vertical":
+        theta = math.pi / 2
+    elif kind == "along":
+        v_air = model.air_velocity(x)
+        theta = ca.atan2(v_air[1], v_air[0] + SPEED_EPS)
+    elif kind == "pitch_rate":
+        theta = w[1] - w[2] * (t - w[3])
+    elif kind == "linear_tangent":
+        theta = ca.atan(w[1] + w[2] * t)
+    else:
+        times, pitch = zip(*table, strict=True)
+        theta = ca.interpolant("pitch", "linear", [list(times)], list(np.radians(pitch)))(t)
+    return ca.vertcat(w[0], theta)
 
 
 def node_controls(model, t, w, table):

@@ -64,7 +64,7 @@ from ..earth import Earth
 from ..validation import ProblemError, show
 from . import aero, dynamics, gravity, propulsion
 from .atmosphere import Atmosphere
-from .dynamics import COMMON_OUTPUTS, PARAMETERS, SPEED_EPS, Model, node_controls
+from .dynamics import COMMON_OUTPUTS, PARAMETERS, SPEED_EPS, Model, thrust_angle_law
 from .signals import Signal, names, table
 
 #: The names results, the verdict and plots read: the mass state and the throttle control.
@@ -356,21 +356,7 @@ class UserModel(Model):
         theta = w1 - w2 (t - w3), ``pitch_table`` from ``table`` rows (t s, theta deg),
         ``linear_tangent`` tan(theta) = w1 + w2 t, ``controls`` / ``attitude`` node
         values. w[0] is the throttle."""
-        if kind in ("controls", "attitude"):
-            return node_controls(self, t, w, table)
-        if kind == "vertical":
-            theta = np.pi / 2
-        elif kind == "along":
-            v_air = self.air_velocity(x)
-            theta = ca.atan2(v_air[1], v_air[0] + SPEED_EPS)
-        elif kind == "pitch_rate":
-            theta = w[1] - w[2] * (t - w[3])
-        elif kind == "linear_tangent":
-            theta = ca.atan(w[1] + w[2] * t)
-        else:
-            times, pitch = zip(*table, strict=True)
-            theta = ca.interpolant("pitch", "linear", [list(times)], list(np.radians(pitch)))(t)
-        return ca.vertcat(w[0], theta)
+        return thrust_angle_law(self, kind, t, x, w, table)
 
     def final_quantities(self, x):
         """Target quantities of a numeric final state (SI, angles in deg)."""
