@@ -392,7 +392,7 @@ class Problem:
 
     def _check_start(self):
         """The stop altitude lies above the start (the flat model's initial altitude, the pad)."""
-        start, where = ((self.site.altitude, "site.altitude") if self.model == "round"
+        start, where = ((self.site.altitude, "site.altitude") if self._orbital
                         else (self.initial.altitude, "initial.altitude"))
         if self.stop_altitude is not None:
             stop = finite("stop_altitude", self.stop_altitude, "m")
@@ -425,9 +425,9 @@ class Problem:
 
     def _check_target(self):
         tg = self.target
-        if tg.orbit and self.model != "round":
+        if tg.orbit and not self._orbital:
             raise ProblemError("target: orbit conditions need model = 'round'")
-        if (tg.vx is not None or tg.vy is not None) and self.model == "round":
+        if (tg.vx is not None or tg.vy is not None) and self._orbital:
             raise ProblemError("target: vx and vy are the flat models' velocity components; "
                                "on the round Earth give speed and flight_path_angle")
         if tg.semi_major_axis is not None:
@@ -437,13 +437,18 @@ class Problem:
                     f"target: semi_major_axis = {tg.semi_major_axis:g} m with eccentricity = "
                     f"{tg.eccentricity:g} puts the perigee {rp - self.earth.radius:.4g} m below "
                     "the surface; raise the semi-major axis or lower the eccentricity")
-        if tg.inclination is not None and self.model == "round":
+        if tg.inclination is not None and self._orbital:
             lat = abs(self.site.latitude)
             if min(tg.inclination, 180.0 - tg.inclination) < lat - 1e-9:
                 raise ProblemError(
                     f"target.inclination = {tg.inclination:g} deg is below the site latitude "
                     f"{lat:g} deg: not reachable by a direct ascent (no dogleg); raise the "
                     "inclination or launch nearer the equator")
+
+    @property
+    def _orbital(self):
+        """Whether the problem's model flies about a round planet from a launch site."""
+        return dynamics.model_class(self.model).orbital
 
     def replace(self, **changes):
         """A copy with fields changed (validated again)."""

@@ -116,6 +116,9 @@ class Model:
     singular_at_rest = False
     #: Whether the flight is in a vertical plane: alpha is signed, the pitch is gamma + alpha.
     planar = True
+    #: Whether the model flies about a round planet from a launch site: orbit targets,
+    #: the start at the site's altitude, no flat-earth velocity components.
+    orbital = False
 
     def index(self, name):
         """Position of a state in ``x``."""
@@ -285,6 +288,7 @@ class RoundModel(Model):
     azimuth: float = 90.0  # deg from North: the plane of pitch programs
 
     planar = False
+    orbital = True
     speed_series = "speed"
     rise_law = "vertical"
     gravity_turn = False
@@ -907,6 +911,16 @@ def register_model(name, builder, default=None):
                              "register_model(name, builder, default=...)")
     MODELS[name] = builder
     DEFAULTS[name] = default
+
+
+def model_class(kind):
+    """The Model class of the model called ``kind`` (its protocol's class attributes:
+    ``orbital``, ``planar``, ...); a registered model without a default counts as a
+    plain :class:`Model`."""
+    try:
+        return type(default_model(kind))
+    except (KeyError, ValueError):
+        return Model
 
 
 def default_model(kind):
