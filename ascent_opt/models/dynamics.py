@@ -124,6 +124,10 @@ class Model:
         """Position of a state in ``x``."""
         return names(self.states).index(name)
 
+    def control_index(self, name):
+        """Position of a control in ``u``."""
+        return names(self.controls).index(name)
+
     @property
     def nx(self):
         return len(self.states)

@@ -372,7 +372,9 @@ class _Assembly:
                                   tr_t, {n: traj[n][idx] for n in names(model.controls)})
         if ph.law == "linear_tangent":  # tan(theta) = a + b t at the control nodes
             a, b = self.tangent
-            U = ca.vertcat(U[0, :], ca.atan(a + b * (t_start + ca.DM(tau_u).T * T)))
+            rows = [U[j, :] for j in range(model.nu)]
+            rows[model.control_index("theta")] = ca.atan(a + b * (t_start + ca.DM(tau_u).T * T))
+            U = ca.vertcat(*rows)
         for name, expr in conditions:
             C.add(f"{name} ({ph.name})", expr, 0.0, 0.0)
         stage = sim.model_for(problem, ph.stage)

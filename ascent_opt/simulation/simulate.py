@@ -436,9 +436,9 @@ def liftoff_thrust_to_weight(problem: Problem, throttle: float) -> float | None:
     no_aero[names(model.parameters).index("reference_area")] = 0.0
     xdot = np.asarray(model.f(t=0.0, x=x, u=u, p=no_aero)["xdot"]).ravel()  # gravity alone
     g = -model.up_component(xdot, x)
-    u[0] = throttle
+    u[model.control_index("throttle")] = throttle
     thrust = float(model.f(t=0.0, x=x, u=u, p=p)["thrust"])
-    return float(thrust / (x[-1] * g))
+    return float(thrust / (x[model.index("m")] * g))
 
 
 def _first_stage_turn(fl, g, stops, t_out):
