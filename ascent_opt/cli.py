@@ -254,7 +254,7 @@ def _method(args, problem):
 
 def _check_memory(args, problem, method):
     """Refuse a mesh whose NLP would not fit in this machine's memory, with the estimate."""
-    from .simulation.simulate import model_for
+    from .models.binding import model_for
 
     model = model_for(problem)
     phases = len(problem.vehicle.stages) * 2 + 1

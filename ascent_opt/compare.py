@@ -32,13 +32,14 @@ import numpy as np
 
 from .earth import Earth
 from .models.atmosphere import Atmosphere
+from .models.binding import model_for
 from .models.signals import NONDIMENSIONAL, nondimensional, surface_unit
 from .nlp.optimize import Solution, solve
 from .phases import plan_phases
 from .problem import Guidance, Problem, parse_objective, to_dict
 from .results import SUMMARY_SERIES, objective_unit, surface_units
 from .simulation.losses import LossBudget
-from .simulation.simulate import model_for, simulate
+from .simulation.simulate import simulate
 from .validation import ProblemError
 from .vehicle import Stage, Vehicle
 

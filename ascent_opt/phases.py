@@ -2,8 +2,8 @@
 
 from dataclasses import dataclass
 
+from .models.binding import model_for
 from .problem import Problem
-from .simulation.simulate import model_for
 from .validation import ProblemError
 
 

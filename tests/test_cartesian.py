@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ascent_opt import HermiteSimpson, load_problem, simulate, solve
-from ascent_opt.simulation.simulate import model_for
+from ascent_opt.models.binding import model_for
 from ascent_opt.validation import ProblemError
 
 

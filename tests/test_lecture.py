@@ -14,8 +14,9 @@ from scipy.integrate import quad
 
 from ascent_opt.earth import Earth, LaunchSite, launch_site_velocity
 from ascent_opt.models.atmosphere import Atmosphere
+from ascent_opt.models.binding import model_for, stage_parameters
 from ascent_opt.problem import Guidance, Problem
-from ascent_opt.simulation.simulate import model_for, simulate, stage_parameters
+from ascent_opt.simulation.simulate import simulate
 from ascent_opt.vehicle import Stage, Vehicle
 
 G = 9.807  # m/s^2, the lecture's g_o

@@ -44,8 +44,8 @@ from ascent_opt import (
     load_problem,
     solve,
 )
+from ascent_opt.models.binding import model_for, stage_parameters
 from ascent_opt.problem import PROBLEMS_DIR
-from ascent_opt.simulation.simulate import model_for, stage_parameters
 
 COPS_GODDARD_HF = 1.01283  # Dolan, More, Munson (2004)
 ASCENT200_VF = 5102.4  # m/s, peer README (CasADi Opti, rockit, dymos agree to < 0.01 %)

@@ -17,9 +17,10 @@ import numpy as np
 import pytest
 
 from ascent_opt.earth import Earth, LaunchSite
+from ascent_opt.models.binding import model_for, stage_parameters
 from ascent_opt.problem import Guidance, Problem
 from ascent_opt.simulation.losses import LOSS_SERIES
-from ascent_opt.simulation.simulate import model_for, simulate, stage_parameters
+from ascent_opt.simulation.simulate import simulate
 from ascent_opt.validation import ProblemError
 from ascent_opt.vehicle import Stage, Vehicle
 

@@ -15,9 +15,9 @@ import pytest
 
 import ascent_opt
 from ascent_opt import Atmosphere, load_problem
+from ascent_opt.models.binding import model_for, stage_parameters
 from ascent_opt.models.dynamics import flat_model, round_model
 from ascent_opt.problem import Problem, resolve_problem_path
-from ascent_opt.simulation.simulate import model_for, stage_parameters
 
 VACUUM = Atmosphere(model="none")
 

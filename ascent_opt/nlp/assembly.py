@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from ..earth import launch_azimuth
+from ..models import binding
 from ..models.dynamics import LOSS_RATES
 from ..models.signals import names
 from ..models.targets import final_conditions
@@ -200,7 +201,7 @@ def _guess_flight(problem, plan, steering):
     lo, hi = problem.pitchover_speed_bounds
     if any(p.ends_at_pitchover for p in plan):
         speed = min(max(speed, lo, problem.initial.speed + 1e-3), hi)
-    if not sim.model_for(problem).gravity_turn:  # the NLP has no rise: the guess has one
+    if not binding.model_for(problem).gravity_turn:  # the NLP has no rise: the guess has one
         speed = g.pitchover_speed
     if problem.target.inclination is not None:  # fly the guess toward the target plane
         az = launch_azimuth(problem.site.latitude, problem.target.inclination)
@@ -253,7 +254,7 @@ def _window(traj, t0, t1):
 def default_method(problem):
     """Radau, 8 segments of degree 4 per phase, where the model's smooth phases favour
     high order (the round Earth); else Hermite-Simpson on 100 intervals."""
-    return Radau(8, 4) if sim.model_for(problem).high_order else HermiteSimpson(100)
+    return Radau(8, 4) if binding.model_for(problem).high_order else HermiteSimpson(100)
 
 
 def per_phase(method, n):
@@ -287,14 +288,14 @@ class _Assembly:
         self.steering = steering or problem.steering
         self.plan = plan_phases(problem, self.steering)
         self.methods = per_phase(method, len(self.plan))
-        self.model = sim.model_for(problem, 0)
+        self.model = binding.model_for(problem, 0)
         self.V, self.C, self.slacks = Vars(), Constraints(), []
         self.needed = points.nlp_outputs(problem, self.plan, objective or targets)
         self.traj, self.guesses, self.t_po = (first_guess if first_guess is not None
                                               else guess(problem, self.plan, self.steering))
         self.scale = self.model.nlp_scale(problem, self.traj)
         self.t_total_guess = max(self.traj.time[-1], 1e-9)
-        self.x_init = sim.initial_state(problem)
+        self.x_init = binding.initial_state(problem)
 
     def run(self):
         self.static_parameters()
@@ -377,8 +378,8 @@ class _Assembly:
             U = ca.vertcat(*rows)
         for name, expr in conditions:
             C.add(f"{name} ({ph.name})", expr, 0.0, 0.0)
-        stage = sim.model_for(problem, ph.stage)
-        p = sim.stage_parameters(problem, ph.stage, ph.vertical)
+        stage = binding.model_for(problem, ph.stage)
+        p = binding.stage_parameters(problem, ph.stage, ph.vertical)
         point = points.point_function(stage, tuple(p), self.needed, tuple(sorted(held.items())))
 
         def evaluate(xs, us):
@@ -471,8 +472,8 @@ class _Assembly:
         final = {}
         if self.objective_fn is not None or self.targets_fn is not None:
             last = phases[-1].plan
-            p = sim.stage_parameters(problem, last.stage, last.vertical)
-            out = sim.model_for(problem, last.stage).f(
+            p = binding.stage_parameters(problem, last.stage, last.vertical)
+            out = binding.model_for(problem, last.stage).f(
                 t=duration, x=x_end, u=model.unit_controls(phases[-1].U[:, -1]), p=ca.DM(p))
             final.update({k: v for k, v in out.items() if k != "xdot"})
         final.update({s.name: x_end[model.index(s.name)] for s in model.states})

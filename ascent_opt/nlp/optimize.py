@@ -25,6 +25,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..models import binding
 from ..models.dynamics import LOSS_RATES
 from ..models.signals import names
 from ..pathlimits import active
@@ -123,7 +124,7 @@ def solve(problem: Problem, method=None, steering=None, *, objective=None, targe
     kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "targets": targets,
           "progress": progress}
     can_continue = (steering == "free" and warm_start is None
-                    and sim.model_for(problem).gravity_turn)
+                    and binding.model_for(problem).gravity_turn)
     if can_continue and continuation == "always":
         warm_start = solve(problem, method, "gravity_turn", continuation="never", refine=False,
                            **kw)
@@ -382,7 +383,7 @@ def _solution(problem, method, steering, plan, built, res, status, converged, it
 
     z = np.asarray(res["x"]).ravel()
     values = built.values(z)
-    model = sim.model_for(problem, 0)
+    model = binding.model_for(problem, 0)
     state_names = names(model.states)
     control_names = names(model.controls)
     lam = np.asarray(res["lam_g"]).ravel()
@@ -412,7 +413,7 @@ def _solution(problem, method, steering, plan, built, res, status, converged, it
             ph.name, t0 + method.state_tau * T, {n: X[j] for j, n in enumerate(state_names)},
             t0 + method.control_tau * T, {n: U[j] for j, n in enumerate(control_names)}, t_pts,
             {n: val.points_x[j] for j, n in enumerate(state_names)}, outputs, costates, ham))
-    v0_rel, rotation = sim.budget_start(problem)
+    v0_rel, rotation = binding.budget_start(problem)
     x_end = np.array([phases[-1].states[n][-1] for n in state_names])
     v_end = float(model.speed_altitude(ca.DM(x_end))[0])
     losses = LossBudget(q["ideal_rate"], q["gravity_loss_rate"], q["drag_loss_rate"],

@@ -11,10 +11,10 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..models import binding
 from ..models.dynamics import LOSS_RATES
 from ..pathlimits import active
 from ..problem import parse_objective
-from ..simulation import simulate as sim
 
 
 @lru_cache(maxsize=128)
@@ -82,7 +82,7 @@ def nlp_outputs(problem, plan, objective):
     and, for objectives that integrate them, the loss rates."""
     out = [pl.output for pl in active(problem.limits)
            if pl.nlp_row and (not pl.steered_only or any(ph.steer for ph in plan))]
-    if sim.model_for(problem).ground_constraint:
+    if binding.model_for(problem).ground_constraint:
         out.append("altitude")
     if objective is not None or parse_objective(problem.objective)[1] == "total_loss":
         out.extend(LOSS_RATES)
@@ -91,8 +91,8 @@ def nlp_outputs(problem, plan, objective):
 
 def point_outputs(problem, ph, X, U):
     """Every model output (and ``xdot``) at a phase's points, numpy rows by name."""
-    mdl = sim.model_for(problem, ph.stage)
-    p = sim.stage_parameters(problem, ph.stage, ph.vertical)
+    mdl = binding.model_for(problem, ph.stage)
+    p = binding.stage_parameters(problem, ph.stage, ph.vertical)
     n = X.shape[1]
     U = np.asarray(mdl.unit_controls(ca.DM(U)))
     res = mdl.f.map(n).call([np.zeros((1, n)), X, U, np.tile(p[:, None], (1, n))])

@@ -12,6 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..models import binding
 from ..models.signals import names
 from ..pathlimits import active
 from ..simulation import simulate as sim
@@ -152,15 +153,15 @@ def interval_errors(solution):
     state changes over the phase (not to its size: an altitude error is measured against
     the altitude gained, not the Earth radius)."""
     problem = solution.problem
-    scale = sim.state_scale(problem)
+    scale = binding.state_scale(problem)
     out = []
     for ph, res, method in zip(solution.plan, solution.phases, solution.method, strict=True):
-        model = sim.model_for(problem, ph.stage)
+        model = binding.model_for(problem, ph.stage)
         X = np.vstack([res.states[n] for n in names(model.states)])
         t0, T = float(res.time[0]), float(res.time[-1] - res.time[0])
         kind, tau, w = control_law(problem, ph, res, method, t0)
         integ = sim.integrators(model, kind, tau)
-        p = sim.stage_parameters(problem, ph.stage, ph.vertical)
+        p = binding.stage_parameters(problem, ph.stage, ph.vertical)
         ref = np.maximum(np.ptp(X, axis=1), 1e-6 * scale)
         ends = np.searchsorted(method.state_tau, method.breaks)
         errs = []

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..models.binding import model_for
 from ..pathlimits import active
 from ..problem import parse_objective
-from ..simulation.simulate import model_for
 
 OUTCOMES = ("verified", "inaccurate", "failed", "unverified")
 

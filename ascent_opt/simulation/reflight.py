@@ -5,8 +5,9 @@ compare with the collocated solution."""
 
 import numpy as np
 
+from ..models.binding import initial_state, model_for, pitch_over
 from ..models.signals import names
-from .simulate import CONTROL_SAMPLES, Flight, initial_state, model_for, pitch_over, trajectory_of
+from .simulate import CONTROL_SAMPLES, Flight, trajectory_of
 from .trajectory import Event, Trajectory
 
 

@@ -24,6 +24,14 @@ import casadi as ca
 import numpy as np
 
 from ..models import dynamics
+from ..models.binding import (
+    budget_start,
+    initial_state,
+    model_for,
+    pitch_over,
+    stage_parameters,
+    state_scale,
+)
 from ..models.signals import names
 from ..problem import Guidance, Problem
 from .losses import LOSS_SERIES, LossBudget
@@ -35,37 +43,6 @@ TOL = 1e-9  # CVODES relative and absolute tolerance (states scaled to order one
 
 
 # ---------------------------------------------------------------- problem -> model data
-
-
-def model_for(problem: Problem, stage: int = 0) -> dynamics.Model:
-    """The model of ``problem`` with the aerodynamics of ``stage``."""
-    return dynamics.MODELS[problem.model](problem, problem.vehicle.stages[stage].drag_coefficient)
-
-
-def stage_parameters(problem: Problem, stage: int, vertical: bool = False) -> np.ndarray:
-    """Model parameter vector ``p`` of a stage, in the order of ``model.parameters``."""
-    return model_for(problem, stage).stage_parameters(problem.vehicle.stages[stage],
-                                                      problem.earth.g0, vertical)
-
-
-def state_scale(problem: Problem) -> np.ndarray:
-    """Reference magnitude of each state (SI), from the model (:meth:`Model.state_scale`)."""
-    return model_for(problem).state_scale(problem)
-
-
-def budget_start(problem: Problem):
-    """``(initial Earth-relative speed, rotation)`` of the speed budget, m/s."""
-    return model_for(problem).budget_start(problem)
-
-
-def initial_state(problem: Problem) -> np.ndarray:
-    """State vector at t = 0 (SI)."""
-    return model_for(problem).initial_state(problem)
-
-
-def pitch_over(problem: Problem, x, angle_deg):
-    """State after the pitch-over kick of ``angle_deg`` from vertical."""
-    return model_for(problem).pitch_over(problem, x, angle_deg)
 
 
 # ---------------------------------------------------------------- steering laws
