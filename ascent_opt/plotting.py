@@ -701,7 +701,11 @@ def plot_problem(problem):
             ax_t.plot(h * 1e-3, np.asarray(thrust(1.0, stage.thrust_vac, stage.exit_area, p_amb),
                                            float).ravel() * 1e-3, color=c, label=stage.name)
         ax_cd.axhline(0.0, color="0.3", lw=0.8)
-        ax_rho.semilogy(h * 1e-3, np.asarray(problem.atmosphere.density(h), float).ravel())
+        if problem.atmosphere.has_air:
+            ax_rho.semilogy(h * 1e-3, np.asarray(problem.atmosphere.density(h), float).ravel())
+        else:  # nothing to draw on a log axis: say so
+            ax_rho.text(0.5, 0.5, "vacuum (model = 'none')", ha="center", va="center",
+                        transform=ax_rho.transAxes)
         ax_a.plot(h * 1e-3, np.asarray(problem.atmosphere.speed_of_sound(h), float).ravel())
         ax_cd.set(title="Drag coefficient (as the model evaluates it)", xlabel=axis_label("mach"),
                   ylabel="C_D [-]")

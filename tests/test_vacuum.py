@@ -123,3 +123,14 @@ def test_vacuum_problem_solves_with_zero_drag_loss(vacuum_problem, kind):
 def test_problem_default_atmosphere_has_air():
     """Problems keep their air unless they say otherwise."""
     assert Problem.__dataclass_fields__["atmosphere"].default_factory().has_air
+
+
+def test_model_inputs_plot_says_vacuum(recwarn):
+    """The model-inputs figure of a vacuum problem draws no density curve and says so."""
+    from ascent_opt import load_problem
+    from ascent_opt.plotting import plot_problem
+
+    fig = plot_problem(load_problem("vacuum_linear_tangent"))
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert "vacuum (model = 'none')" in texts
+    assert not [w for w in recwarn if "no positive values" in str(w.message)]
