@@ -13,7 +13,7 @@ LAYERS = [
     ("problem", {"problem", "vehicle", "pathlimits"}),
     ("simulation", {"simulation"}),
     ("nlp", {"phases", "nlp"}),
-    ("workflow", {"compare", "results", "plotting", "cli", "__init__", "__main__"}),
+    ("workflow", {"compare", "results", "plotting", "cli", "tvc", "__init__", "__main__"}),
 ]
 
 
