@@ -456,16 +456,31 @@ class RoundModel(Model):
 @dataclass(frozen=True)
 class CartesianModel(Model):
     """The flat-earth vertical plane in Cartesian states (x, y, vx, vy, m): non-singular at
-    rest, so free steering may start from the pad in any direction."""
+    rest, so free steering may start from the pad in any direction.
+
+    The protocol reads the states and controls by role (``altitude_state``,
+    ``velocity_states``, ``downrange_state``, ``steering_control``), so a model of the
+    same family with other names (:class:`ascent_opt.models.usermodel.UserModel`) is this
+    class with other roles."""
 
     speed_series = "speed"
     rise_law = "vertical"
     gravity_turn = False
     linear_tangent = True
+    altitude_state = "y"
+    velocity_states = ("vx", "vy")
+    downrange_state = "x"
+    steering_control = "theta"
+
+    def _roles(self):
+        """Positions of the altitude and the two velocity components in ``x``."""
+        vx, vy = self.velocity_states
+        return self.index(self.altitude_state), self.index(vx), self.index(vy)
 
     def speed_altitude(self, x):
         """Speed (m/s, regularized: finite derivatives at rest) and altitude (m)."""
-        return (x[2] ** 2 + x[3] ** 2 + SPEED_EPS**2) ** 0.5, x[1]
+        ih, ivx, ivy = self._roles()
+        return (x[ivx] ** 2 + x[ivy] ** 2 + SPEED_EPS**2) ** 0.5, x[ih]
 
     def flight_path_angle_deg(self, x):
         """Flight-path angle of a numeric state (deg; 90 at rest)."""
@@ -474,17 +489,25 @@ class CartesianModel(Model):
                                                                                v_air[0]))
 
     def initial_state(self, problem):
-        """The problem's ``initial`` section: speed and flight-path angle to (vx, vy)."""
+        """The problem's ``initial`` section: speed and flight-path angle to the velocity
+        components, the range downrange, the lift-off mass; other states 0."""
         ini = problem.initial
         gam = math.radians(ini.flight_path_angle)
-        return np.array([ini.range, ini.altitude, ini.speed * math.cos(gam),
-                         ini.speed * math.sin(gam), problem.vehicle.liftoff_mass])
+        x = np.zeros(self.nx)
+        ih, ivx, ivy = self._roles()
+        x[ih], x[ivx], x[ivy] = ini.altitude, ini.speed * math.cos(gam), ini.speed * math.sin(gam)
+        if self.downrange_state is not None:
+            x[self.index(self.downrange_state)] = ini.range
+        x[self.index("m")] = problem.vehicle.liftoff_mass
+        return x
 
     def state_scale(self, problem):
-        """Reference magnitudes (SI): R/10 for lengths, circular speed, lift-off mass."""
+        """Reference magnitudes (SI) by unit: R/10 for lengths, the circular speed for
+        speeds, the lift-off mass for masses, 1 otherwise."""
         r = self.earth.radius
-        v = math.sqrt(self.earth.mu / r)
-        return np.array([0.1 * r, 0.1 * r, v, v, problem.vehicle.liftoff_mass])
+        by_unit = {"m": 0.1 * r, "m/s": math.sqrt(self.earth.mu / r),
+                   "kg": problem.vehicle.liftoff_mass}
+        return np.array([by_unit.get(s.unit, 1.0) for s in self.states])
 
     def budget_start(self, problem):
         return float(problem.initial.speed), 0.0
@@ -492,8 +515,9 @@ class CartesianModel(Model):
     def pitch_over(self, problem, x, angle_deg):
         """State after the kick: the velocity turned ``angle_deg`` from vertical."""
         x = np.array(x, dtype=float)
-        speed, gam = math.hypot(x[2], x[3]), math.radians(90.0 - angle_deg)
-        x[2], x[3] = speed * math.cos(gam), speed * math.sin(gam)
+        _, ivx, ivy = self._roles()
+        speed, gam = math.hypot(x[ivx], x[ivy]), math.radians(90.0 - angle_deg)
+        x[ivx], x[ivy] = speed * math.cos(gam), speed * math.sin(gam)
         return x
 
     def starts_at_rest(self, problem):
@@ -501,18 +525,18 @@ class CartesianModel(Model):
 
     def vertical_state(self, x):
         u = np.zeros(self.nu)
-        u[1] = math.pi / 2
+        u[self.control_index(self.steering_control)] = math.pi / 2
         return np.array(x, dtype=float), u
 
     def up_component(self, xdot, x):
-        return float(xdot[3])
+        return float(xdot[self._roles()[2]])
 
     def held_states(self, problem, phase, x_init):
         return {}
 
     def state_bounds(self, problem, phase):
         lbx, ubx = _mass_bounds(self, problem, phase)
-        lbx[1] = min(0.0, problem.initial.altitude)
+        lbx[self._roles()[0]] = min(0.0, problem.initial.altitude)
         return lbx, ubx
 
     def unit_controls(self, us):
@@ -526,7 +550,8 @@ class CartesianModel(Model):
             return ca.DM.ones(1, n) * (math.pi / 2), []
         if not phase.steer:
             return ca.DM.zeros(1, n), []
-        return add((1, n), -math.pi, math.pi, np.asarray(guess["theta"]), 1.0), []
+        theta0 = np.asarray(guess[self.steering_control])
+        return add((1, n), -math.pi, math.pi, theta0, 1.0), []
 
     def flies_attitude(self, phase):
         return False
@@ -544,10 +569,10 @@ class CartesianModel(Model):
 
     def final_quantities(self, x):
         """Target quantities of a numeric final state (SI, angles in deg)."""
-        speed = float(np.hypot(x[2], x[3]))
-        return {"altitude": float(x[1]), "speed": speed, "vx": float(x[2]),
-                "vy": float(x[3]),
-                "flight_path_angle": math.degrees(math.atan2(float(x[3]), float(x[2])))}
+        ih, ivx, ivy = self._roles()
+        vx, vy = float(x[ivx]), float(x[ivy])
+        return {"altitude": float(x[ih]), "speed": math.hypot(vx, vy), "vx": vx, "vy": vy,
+                "flight_path_angle": math.degrees(math.atan2(vy, vx))}
 
     def target_conditions(self, problem, x, scale):
         from .targets import cartesian_conditions
@@ -559,16 +584,14 @@ class CartesianModel(Model):
         phys = self.state_scale(problem)
         x_all = np.vstack([guess[s.name] for s in self.states])
         scale = np.maximum(np.max(np.abs(x_all), axis=1), 1e-2 * phys)
+        ih, ivx, ivy = self._roles()
         tg = problem.target
-        for name, value in (("y", tg.altitude), ("vx", tg.vx), ("vy", tg.vy)):
-            if value is not None:
-                scale[self.index(name)] = max(scale[self.index(name)], np.max(np.abs(value)))
-        if tg.speed is not None:
-            for name in ("vx", "vy"):
-                scale[self.index(name)] = max(scale[self.index(name)],
-                                              np.max(np.abs(tg.speed)))
+        for i, values in ((ih, (tg.altitude,)), (ivx, (tg.vx, tg.speed)),
+                          (ivy, (tg.vy, tg.speed))):
+            for value in values:
+                if value is not None:
+                    scale[i] = max(scale[i], np.max(np.abs(value)))
         return scale
-
 
 #: Regularization of the thrust-direction norm (finite, smooth derivatives at 0).
 DIRECTION_EPS = 1e-6

@@ -41,14 +41,15 @@ def flat_conditions(problem, model, x, scale):
 
 
 def cartesian_conditions(problem, model, x, scale):
-    """State targets of the Cartesian flat model: altitude, speed, flight-path angle (as
-    sin gamma = vy / V), vx, vy."""
+    """State targets of the Cartesian flat model (by its roles): altitude, speed,
+    flight-path angle (as sin gamma = vy / V), vx, vy."""
     tg, out = problem.target, []
     add = _adder(out)
     speed, altitude = model.speed_altitude(x)
-    vx, vy = x[model.index("vx")], x[model.index("vy")]
-    v_ref = max(scale[model.index("vx")], scale[model.index("vy")])
-    add("altitude", altitude, tg.altitude, scale[model.index("y")], "m")
+    ih, ivx, ivy = model._roles()
+    vx, vy = x[ivx], x[ivy]
+    v_ref = max(scale[ivx], scale[ivy])
+    add("altitude", altitude, tg.altitude, scale[ih], "m")
     add("speed", speed, tg.speed, v_ref, "m/s")
     if tg.flight_path_angle is not None:
         value = tg.flight_path_angle

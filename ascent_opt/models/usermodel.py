@@ -64,7 +64,7 @@ from ..earth import Earth
 from ..validation import ProblemError, show
 from . import aero, dynamics, gravity, propulsion
 from .atmosphere import Atmosphere
-from .dynamics import COMMON_OUTPUTS, PARAMETERS, SPEED_EPS, Model, thrust_angle_law
+from .dynamics import COMMON_OUTPUTS, PARAMETERS, SPEED_EPS, CartesianModel
 from .signals import Signal, names, table
 
 #: The names results, the verdict and plots read: the mass state and the throttle control.
@@ -243,163 +243,36 @@ def define_model(name, *, states, controls, equations, altitude, velocity, steer
 
 
 @dataclass(frozen=True)
-class UserModel(Model):
+class UserModel(CartesianModel):
     """A model :func:`define_model` built: the flat vertical plane of the ``cartesian``
-    model with the user's state names and equations; the protocol reads the roles."""
+    model with the user's state names and equations; the protocol is the Cartesian
+    model's, read through the definition's roles."""
 
     definition: ModelDefinition | None = None
 
-    speed_series = "speed"
-    rise_law = "vertical"
-    gravity_turn = False
+    @property
+    def altitude_state(self):
+        return self.definition.altitude
 
     @property
-    def linear_tangent(self):
-        """Linear tangent steering when the steering angle is called ``theta`` (the
-        optimizer starts the law from the flown ``theta`` series)."""
-        return self.definition.steering == "theta"
+    def velocity_states(self):
+        return self.definition.velocity
 
-    def _i(self):
-        d = self.definition
-        return self.index(d.altitude), self.index(d.velocity[0]), self.index(d.velocity[1])
+    @property
+    def downrange_state(self):
+        return self.definition.downrange
 
-    def speed_altitude(self, x):
-        """Speed (m/s, regularized: finite derivatives at rest) and altitude (m)."""
-        ih, ivx, ivy = self._i()
-        return (x[ivx] ** 2 + x[ivy] ** 2 + SPEED_EPS**2) ** 0.5, x[ih]
-
-    def flight_path_angle_deg(self, x):
-        """Air-relative flight-path angle of a numeric state (deg; 90 at rest)."""
-        v_air = np.asarray(self.air_velocity(x)).ravel()
-        return 90.0 if np.hypot(*v_air) < 1e-2 else float(np.degrees(np.arctan2(v_air[1],
-                                                                                  v_air[0])))
+    @property
+    def steering_control(self):
+        return self.definition.steering
 
     def initial_state(self, problem):
-        """The problem's ``initial`` section (speed and flight-path angle to the velocity),
-        the lift-off mass, and the other states' ``initial`` values of the definition."""
-        ini, d = problem.initial, self.definition
-        gam = np.radians(ini.flight_path_angle)
-        x = np.zeros(self.nx)
-        ih, ivx, ivy = self._i()
-        x[ih], x[ivx], x[ivy] = ini.altitude, ini.speed * np.cos(gam), ini.speed * np.sin(gam)
-        if d.downrange is not None:
-            x[self.index(d.downrange)] = ini.range
-        for name, value in d.initial:
+        """The Cartesian model's start, and the other states' ``initial`` values of the
+        definition."""
+        x = super().initial_state(problem)
+        for name, value in self.definition.initial:
             x[self.index(name)] = value
-        x[self.index(MASS)] = problem.vehicle.liftoff_mass
         return x
-
-    def state_scale(self, problem):
-        """Reference magnitudes (SI) by unit: R/10 for lengths, the circular speed for
-        speeds, the lift-off mass for masses, 1 otherwise."""
-        r = self.earth.radius
-        by_unit = {"m": 0.1 * r, "m/s": float(np.sqrt(self.earth.mu / r)),
-                   "kg": problem.vehicle.liftoff_mass}
-        return np.array([by_unit.get(s.unit, 1.0) for s in self.states])
-
-    def budget_start(self, problem):
-        return float(problem.initial.speed), 0.0
-
-    def pitch_over(self, problem, x, angle_deg):
-        """State after the kick: the velocity turned ``angle_deg`` from vertical."""
-        x = np.array(x, dtype=float)
-        _, ivx, ivy = self._i()
-        speed, gam = np.hypot(x[ivx], x[ivy]), np.radians(90.0 - angle_deg)
-        x[ivx], x[ivy] = speed * np.cos(gam), speed * np.sin(gam)
-        return x
-
-    def starts_at_rest(self, problem):
-        return problem.initial.speed == 0 and problem.initial.altitude <= 0
-
-    def vertical_state(self, x):
-        u = np.zeros(self.nu)
-        u[1] = np.pi / 2
-        return np.array(x, dtype=float), u
-
-    def up_component(self, xdot, x):
-        return float(xdot[self._i()[2]])
-
-    def held_states(self, problem, phase, x_init):
-        return {}
-
-    def state_bounds(self, problem, phase):
-        """The mass between the phase's minimum and ignition masses; the altitude above
-        the ground (or the start)."""
-        lbx, ubx = np.full(self.nx, -np.inf), np.full(self.nx, np.inf)
-        im = self.index(MASS)
-        lbx[im] = phase.min_mass
-        ubx[im] = problem.vehicle.mass_at_ignition(phase.stage)
-        lbx[self._i()[0]] = min(0.0, problem.initial.altitude)
-        return lbx, ubx
-
-    def unit_controls(self, us):
-        return us
-
-    def steering_controls(self, add, problem, phase, n, guess):
-        """The thrust angle at every node where it steers, in [-180, 180] deg, started
-        from the guess; straight up in a vertical phase; else horizontal."""
-        if phase.vertical:
-            return ca.DM.ones(1, n) * (np.pi / 2), []
-        if not phase.steer:
-            return ca.DM.zeros(1, n), []
-        return add((1, n), -np.pi, np.pi, np.asarray(guess[self.definition.steering]), 1.0), []
-
-    def flies_attitude(self, phase):
-        return False
-
-    def air_speed(self, x):
-        return float(np.hypot(*np.asarray(self.air_velocity(x)).ravel()))
-
-    def steering_law(self, kind, t, x, w, table):
-        """Controls u(t, x) of a steering law (SX), as on the ``cartesian`` model:
-        ``vertical`` theta = 90 deg, ``along`` the air-relative velocity, ``pitch_rate``
-        theta = w1 - w2 (t - w3), ``pitch_table`` from ``table`` rows (t s, theta deg),
-        ``linear_tangent`` tan(theta) = w1 + w2 t, ``controls`` / ``attitude`` node
-        values. w[0] is the throttle."""
-        return thrust_angle_law(self, kind, t, x, w, table)
-
-    def final_quantities(self, x):
-        """Target quantities of a numeric final state (SI, angles in deg)."""
-        ih, ivx, ivy = self._i()
-        vx, vy = float(x[ivx]), float(x[ivy])
-        return {"altitude": float(x[ih]), "speed": float(np.hypot(vx, vy)), "vx": vx,
-                "vy": vy, "flight_path_angle": float(np.degrees(np.arctan2(vy, vx)))}
-
-    def target_conditions(self, problem, x, scale):
-        """The ``cartesian`` model's target conditions, on the role states."""
-        from .targets import cartesian_conditions
-
-        return cartesian_conditions(problem, _CartesianNames(self), x, scale)
-
-    def nlp_scale(self, problem, guess):
-        """The guess's magnitudes, floored by physics and raised to the targets."""
-        phys = self.state_scale(problem)
-        x_all = np.vstack([guess[s.name] for s in self.states])
-        scale = np.maximum(np.max(np.abs(x_all), axis=1), 1e-2 * phys)
-        ih, ivx, ivy = self._i()
-        tg = problem.target
-        for i, values in ((ih, (tg.altitude,)), (ivx, (tg.vx, tg.speed)),
-                          (ivy, (tg.vy, tg.speed))):
-            for value in values:
-                if value is not None:
-                    scale[i] = max(scale[i], np.max(np.abs(value)))
-        return scale
-
-
-class _CartesianNames:
-    """A user model seen through the ``cartesian`` model's state names (y, vx, vy), for
-    :func:`ascent_opt.models.targets.cartesian_conditions`."""
-
-    def __init__(self, model):
-        d = model.definition
-        self._model = model
-        self._names = {"y": d.altitude, "vx": d.velocity[0], "vy": d.velocity[1]}
-
-    def index(self, name):
-        return self._model.index(self._names.get(name, name))
-
-    def speed_altitude(self, x):
-        return self._model.speed_altitude(x)
 
 
 # ---------------------------------------------------------------- building the Function

@@ -349,7 +349,7 @@ class _Assembly:
             d0 = math.radians(problem.guidance.pitchover_angle)
             self.delta = V.add((1,), lo, hi, min(max(d0, lo), hi), 1.0)
         if any(p.law for p in plan):
-            self.tangent = _linear_tangent_parameters(V, traj)
+            self.tangent = _linear_tangent_parameters(V, traj, model.steering_control)
 
     def phase(self, i, ph, t_start):
         """States, controls, duration and dynamics defects of phase ``i``."""
@@ -374,7 +374,8 @@ class _Assembly:
         if ph.law == "linear_tangent":  # tan(theta) = a + b t at the control nodes
             a, b = self.tangent
             rows = [U[j, :] for j in range(model.nu)]
-            rows[model.control_index("theta")] = ca.atan(a + b * (t_start + ca.DM(tau_u).T * T))
+            rows[model.control_index(model.steering_control)] = ca.atan(
+                a + b * (t_start + ca.DM(tau_u).T * T))
             U = ca.vertcat(*rows)
         for name, expr in conditions:
             C.add(f"{name} ({ph.name})", expr, 0.0, 0.0)
@@ -556,13 +557,13 @@ def check_targets(found):
     return out
 
 
-def _linear_tangent_parameters(V, traj):
+def _linear_tangent_parameters(V, traj, steering):
     """Decision variables ``(a, b)`` of the linear tangent law tan(theta) = a + b t (b in
     1/s), started from a straight-line fit of tan(theta) over the guess's burns (theta
     held below 89 deg, where the tangent is steep)."""
     burn = np.isin(traj.phase, [i for i, n in enumerate(traj.phase_names) if "rise" not in n])
     t = traj.time[burn] if burn.any() else traj.time
-    theta = np.clip(traj["theta"][burn] if burn.any() else traj["theta"], -1.55, 1.55)
+    theta = np.clip(traj[steering][burn] if burn.any() else traj[steering], -1.55, 1.55)
     b0, a0 = np.polyfit(t, np.tan(theta), 1) if len(t) > 1 else (0.0, np.tan(theta[0]))
     t_ref = max(float(traj.time[-1]), 1e-9)
     a = V.add((1,), -1e4, 1e4, a0, max(abs(a0), 1.0))
