@@ -236,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("study", metavar="STUDY", help="a study .toml file or a bundled study name")
     p.add_argument("--workers", type=int, default=1, metavar="N",
-                   help="spawned worker processes (default 1: in this process)")
+                   help="worker processes, forked on Linux (default 1: in this process)")
     p.add_argument("--timeout", type=float, default=None, metavar="S",
                    help="seconds per case; a case past it is failed and its worker replaced")
     p.add_argument("--out", metavar="FILE.csv", type=Path,

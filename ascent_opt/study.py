@@ -30,8 +30,12 @@ in m/s), see :data:`SOLVE_OUTPUTS` and :data:`SIMULATE_OUTPUTS`. ``task`` may al
 picklable top-level callable ``task(problem) -> dict``.
 
 Execution: ``workers=1`` without a ``timeout`` runs the cases in this process; otherwise
-each of ``workers`` spawned worker processes (never threads: IPOPT is not thread-safe) runs
-one case at a time, fed through a pipe. Faults are data: a case that raises is recorded
+each of ``workers`` worker processes (never threads: IPOPT is not thread-safe) runs one
+case at a time, fed through a pipe. On Linux, from a process that runs no other Python
+thread, the workers are forked: they start in milliseconds with this process's imported
+modules and built CasADi Functions (and a task defined in a notebook or script works
+without a ``__main__`` guard); elsewhere they are spawned, importing the package afresh
+(about 0.6 s each). Faults are data: a case that raises is recorded
 failed with the exception's text; a case past ``timeout`` seconds is recorded failed
 ("timed out after X s") and its worker is terminated and replaced; a worker that dies
 mid-case (a crash in native code, ``os._exit``) is recorded failed with its exit code and
@@ -51,6 +55,7 @@ import os
 import re
 import signal
 import sys
+import threading
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -465,10 +470,19 @@ class _Worker:
         self.conn.close()
 
 
+def _pool_context():
+    """How workers start: forked on Linux when this process runs no other Python thread
+    (forking a process whose other threads may hold locks can deadlock the child: a Dask
+    client's event loop, a user's thread), else spawned."""
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context("spawn")
+
+
 def _run_pool(jobs, task, method, workers, timeout, done):
-    """Run ``jobs`` (``[(k, problem)]``) on ``workers`` spawned processes; call
+    """Run ``jobs`` (``[(k, problem)]``) on ``workers`` processes; call
     ``done(k, outputs, error, seconds)`` as each finishes (faults included)."""
-    ctx = multiprocessing.get_context("spawn")
+    ctx = _pool_context()
     queue = deque(jobs)
     pool = [_Worker(ctx) for _ in range(min(workers, len(queue)))]
     try:
@@ -796,7 +810,8 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         ``"solve"`` (``solve(case, method)``, outputs :data:`SOLVE_OUTPUTS`), ``"simulate"``
         (:data:`SIMULATE_OUTPUTS`), or a picklable top-level ``task(problem) -> dict``.
     workers : int
-        Worker processes (spawned); 1 without ``timeout``: in this process.
+        Worker processes (forked on Linux, else spawned; see the module docstring); 1
+        without ``timeout``: in this process.
     timeout : float
         Seconds per case; a case past it is failed and its worker replaced.
     store : path

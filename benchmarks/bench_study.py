@@ -1,6 +1,6 @@
 """Benchmark: a Monte Carlo dispersion through :func:`ascent_opt.study.study`: serially with
-every case's NLP rebuilt, serially built once (``reuse``), on spawned local workers and on a
-Dask LocalCluster, in one run.
+every case's NLP rebuilt, serially built once (``reuse``), on local worker processes and on
+a Dask LocalCluster, in one run.
 
 ``ascent200`` with its stage thrust, specific impulse and drag coefficient dispersed as in
 ``bench_dispersions.py`` (uniform, +-3 %, +-1 %, +-10 %; seed 0) is solved free-steering on
@@ -8,11 +8,14 @@ Dask LocalCluster, in one run.
 
 * in this process, every case's NLP and solver built afresh (``reuse=False``), and built
   once (the default) after one untimed solve that builds the model Functions;
-* on ``--workers`` (default 2) spawned worker processes, each case's Problem pickled to a
-  worker and its flat output row sent back; the time includes starting the workers;
+* on ``--workers`` (default 2) local worker processes (forked on Linux, spawned elsewhere),
+  each case's Problem pickled to a worker and its flat output row sent back; the time
+  includes starting the workers;
 * on a Dask ``LocalCluster`` of as many one-thread worker processes (``--no-dask``: skip).
 
-The built-once tables must agree bit for bit (timings apart); this is checked. Printed:
+Every run starts without a frozen solver cache (``ascent_opt.study._CACHES`` cleared), so
+each builds its own: serially once, on every worker once. The built-once tables must agree
+bit for bit (timings apart); this is checked. Printed:
 cases per second of each, the ratio to the rebuilt run, and how far built-once objectives
 are from rebuilt ones.
 
@@ -29,6 +32,7 @@ if str(ROOT) not in sys.path:  # benchmark the working tree's package
     sys.path.insert(0, str(ROOT))
 
 from ascent_opt import HermiteSimpson, load_problem, solve  # noqa: E402
+from ascent_opt import study as study_module  # noqa: E402
 from ascent_opt.study import TIMING_COLUMNS, Uniform, get_path, study  # noqa: E402
 
 MESH = HermiteSimpson(40)
@@ -55,18 +59,20 @@ def main(argv=None):
     vary = dispersions(problem)
     solve(problem, MESH)  # build and cache the model Functions once, untimed
     runs = {}
-    runs["serial, rebuilt per case"] = study(problem, vary, "montecarlo", n=args.cases,
-                                             method=MESH, reuse=False)
-    runs["serial, built once"] = study(problem, vary, "montecarlo", n=args.cases, method=MESH)
-    runs[f"{args.workers} local workers, built once"] = study(
-        problem, vary, "montecarlo", n=args.cases, method=MESH, workers=args.workers)
+
+    def run(name, **kwargs):
+        study_module._CACHES.clear()  # no run inherits another's solver cache
+        runs[name] = study(problem, vary, "montecarlo", n=args.cases, method=MESH, **kwargs)
+
+    run("serial, rebuilt per case", reuse=False)
+    run("serial, built once")
+    run(f"{args.workers} local workers, built once", workers=args.workers)
     if not args.no_dask:
         from distributed import Client, LocalCluster
 
         with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
                           dashboard_address=None) as cluster, Client(cluster) as client:
-            runs[f"Dask LocalCluster, {args.workers} workers"] = study(
-                problem, vary, "montecarlo", n=args.cases, method=MESH, scheduler=client)
+            run(f"Dask LocalCluster, {args.workers} workers", scheduler=client)
 
     def untimed(rows):
         return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]

@@ -1,5 +1,5 @@
-"""Trade studies (ascent_opt.study): paths into a problem, designs, serial against spawned
-workers, faults (a raising, a hanging and a dying case), store and resume, ``ascent-opt
+"""Trade studies (ascent_opt.study): paths into a problem, designs, serial against forked
+and spawned workers, faults (a raising, a hanging and a dying case), store and resume, ``ascent-opt
 sweep``."""
 
 import json
@@ -192,6 +192,31 @@ def test_serial_and_two_workers_give_identical_tables(ascent200):
         r["objective"] for r in serial.rows]
 
 
+def test_workers_fork_unless_other_threads_run(ascent200):
+    """Forked workers (no other thread here) and spawned ones (a thread running) give the
+    serial table."""
+    import threading
+
+    from ascent_opt.study import _pool_context
+
+    vary = {Q: [1.0, 2.0, 3.0]}
+    serial = study(ascent200, vary, task=echo)
+    alone = sys.platform.startswith("linux") and threading.active_count() == 1
+    assert _pool_context().get_start_method() == ("fork" if alone else "spawn")
+    forked = study(ascent200, vary, task=echo, workers=2)
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        assert _pool_context().get_start_method() == "spawn"
+        spawned = study(ascent200, vary, task=echo, workers=2)
+    finally:
+        stop.set()
+        other.join()
+    assert untimed(forked.rows) == untimed(spawned.rows) == untimed(serial.rows)
+    assert [r["q"] for r in spawned.rows] == [1.0, 2.0, 3.0]
+
+
 def test_simulate_task(ascent200, tmp_path):
     result = study(ascent200, {THRUST: Uniform(1.8e6, 2.0e6)}, "montecarlo", n=3,
                    task="simulate")
@@ -336,7 +361,7 @@ def test_cli_sweep_exit_status_and_bad_flags(capsys, tmp_path):
 
 
 def test_cli_sweep_with_workers_as_a_process(tmp_path):
-    """The command line as installed: spawned workers from ``python -m ascent_opt``."""
+    """The command line as installed: worker processes from ``python -m ascent_opt``."""
     out = tmp_path / "q_tw.csv"
     run = subprocess.run([sys.executable, "-m", "ascent_opt", "sweep", "ascent200_q_tw",
                           "--workers", "2", "--timeout", "60", "--json", "--out", str(out)],
