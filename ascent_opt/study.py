@@ -55,7 +55,6 @@ import os
 import re
 import signal
 import sys
-import threading
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -65,6 +64,7 @@ from statistics import NormalDist
 
 import numpy as np
 
+from .forking import fork_context
 from .validation import ProblemError, show
 
 DESIGNS = ("grid", "lhs", "montecarlo")
@@ -471,12 +471,9 @@ class _Worker:
 
 
 def _pool_context():
-    """How workers start: forked on Linux when this process runs no other Python thread
-    (forking a process whose other threads may hold locks can deadlock the child: a Dask
-    client's event loop, a user's thread), else spawned."""
-    if sys.platform.startswith("linux") and threading.active_count() == 1:
-        return multiprocessing.get_context("fork")
-    return multiprocessing.get_context("spawn")
+    """How workers start: forked where that is safe (:func:`ascent_opt.forking.fork_context`),
+    else spawned."""
+    return fork_context() or multiprocessing.get_context("spawn")
 
 
 def _run_pool(jobs, task, method, workers, timeout, done):

@@ -5,8 +5,8 @@ N flights (default 1000) with stage thrust (vacuum and sea level), Isp, dry and 
 masses and the pitch-over speed and angle dispersed uniformly by a few percent (seeded) are
 flown by
 
-* ``simulate_batch`` (one mapped CVODES call per phase for all flights, thread map, the
-  model compiled by CasADi's JIT; the one-off compile is timed apart), and
+* ``simulate_batch`` (mapped CVODES calls per phase over all flights, the model compiled by
+  CasADi's JIT, on ``--workers`` processes; the one-off compile is timed apart), and
 * a loop over ``simulate`` on the first ``--loop`` flights (default 100), scaled to N.
 
 Prints flights/s of each, their ratio, and the largest relative difference between the two
@@ -56,11 +56,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=1000, help="flights in the batch")
     ap.add_argument("--loop", type=int, default=100, help="flights flown by the loop")
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2, help="processes of the batch")
     ap.add_argument("--cd", action="store_true", help="disperse C_D too (fold_drag=True)")
     args = ap.parse_args()
     problems = dispersed(load_problem("two_stage"), args.n, cd=args.cd)
-    opts = {"threads": args.threads, "fold_drag": args.cd}
+    opts = {"workers": args.workers, "fold_drag": args.cd}
 
     t = time.perf_counter()
     simulate_batch(problems[:JIT_MIN_FLIGHTS], **opts)  # builds and compiles the model

@@ -66,6 +66,35 @@ def test_two_stage_dispersions_fly_as_simulate_does():
     assert result.success.all()
 
 
+def test_worker_processes_and_chunks_give_the_same_numbers():
+    """70 flights: a full mapped chunk and a padded one; flown here and on 2 processes."""
+    from ascent_opt.simulation.batch import CHUNK
+
+    problems = dispersed(load_problem("two_stage"), CHUNK + 6, 7)
+    here = simulate_batch(problems, jit=False)
+    shared = simulate_batch(problems, jit=False, workers=2)
+    assert_agrees(problems, here, rtol=0)
+    for field in ("final_state", "final_time", "max_q", "max_q_time", "max_load_factor",
+                  "losses", "success"):
+        np.testing.assert_array_equal(getattr(shared, field), getattr(here, field))
+    assert shared.messages == here.messages and shared.events == here.events
+
+
+def test_a_share_whose_process_dies_is_flown_here(monkeypatch):
+    import os
+
+    from ascent_opt.forking import fork_context
+    from ascent_opt.simulation import batch
+
+    if fork_context() is None:
+        pytest.skip("worker processes are forked on Linux only")
+    problems = dispersed(load_problem("two_stage"), 5, 8)
+    monkeypatch.setattr(batch._Share, "_main", staticmethod(lambda conn, *args: os._exit(3)))
+    assert_agrees(problems, simulate_batch(problems, jit=False, workers=2), rtol=0)
+    with pytest.raises(ProblemError, match="workers = 0"):
+        simulate_batch(problems, workers=0)
+
+
 def test_compiled_model_gives_the_same_numbers():
     problems = dispersed(load_problem("two_stage"), 3, 2)
     a = simulate_batch(problems, jit=False)
@@ -98,7 +127,7 @@ def test_ground_impact_and_success_in_one_batch():
 @pytest.mark.parametrize("name", ["delta3", "two_stage_leo"])
 def test_round_earth_dispersions(name):
     problems = dispersed(load_problem(name), 2, 5)
-    assert_agrees(problems, simulate_batch(problems, jit=False, threads=1))
+    assert_agrees(problems, simulate_batch(problems, jit=False, workers=2))
 
 
 def test_series_are_the_trajectory_samples():

@@ -10,13 +10,19 @@ pitch-over speed, the event found on the output grid and located by the same Ill
 iteration, the kick, the gravity turn of each stage to burn-out, staging drops, coasts,
 ground impact and stop altitude), written as a generator that *asks* for integrations and
 output evaluations instead of making them. A driver collects what all flights ask for at the
-same point, and makes one call of the CVODES integrator mapped over the flights
-(``integrator.map(n, "thread", threads)``, the per-flight start time, duration, state scale,
-stage parameters and steering parameters as the columns of its parameter matrix) and one
-call of the model outputs over every flight's samples. Each column is the same CVODES
-integration with the same inputs as in :func:`simulate`, so the results are the same (bit
-for bit for identical models; see the drag-coefficient note below) while the Python work
-per flight and the call overhead are shared.
+same point, and calls the CVODES integrator mapped over the flights (``integrator.map``, in
+chunks of :data:`CHUNK` flights; the per-flight start time, duration, state scale, stage
+parameters and steering parameters as the columns of its parameter matrix) and the model
+outputs over every flight's samples. Each column is the same CVODES integration with the
+same inputs as in :func:`simulate`, so the results are the same (bit for bit for identical
+models; see the drag-coefficient note below) while the Python work per flight and the call
+overhead are shared.
+
+Parallel: ``workers`` processes fly a share of the flights each, forked after the first
+flight (so they inherit its built and compiled Functions). Not threads: CasADi's thread
+map of the integrator runs no faster here (4.28 s against 4.40 s for 1000 flights),
+because every right-hand-side call of CasADi's CVODES interface reads the process CPU-time
+clock, a system call that threads of one process serialize on.
 
 With ``jit=True`` (the default) the right-hand side, the loss quadratures and the outputs
 of models that fly at least ``JIT_MIN_FLIGHTS`` flights are compiled to C by CasADi's JIT
@@ -51,6 +57,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..forking import fork_context
 from ..models import dynamics
 from ..models.aero import drag_ratio
 from ..problem import Problem
@@ -143,24 +150,30 @@ class BatchResult:
         }
 
 
-def simulate_batch(problems, *, threads: int = 2, jit: bool = True, series: bool = False,
+def simulate_batch(problems, *, workers: int = 1, jit: bool = True, series: bool = False,
                    fold_drag: bool = False) -> BatchResult:
     """Fly every problem of ``problems`` open loop with its guidance program, together.
 
     ``problems``: a sequence of :class:`Problem` of one structure (model kind, number of
     stages, guidance program, coasts, stop altitude); build them with ``Problem.replace``
-    and ``dataclasses.replace`` on the vehicle and stages. ``threads``: CasADi thread-map
-    width of the mapped integrator calls (1: serial). ``jit``: compile the model to C
-    first (about 1 s per model and steering law, once per process; only models that fly at
-    least :data:`JIT_MIN_FLIGHTS` flights of the batch). ``series``: also return the sampled
-    series of each flight. ``fold_drag``: fly drag coefficients that are multiples of
-    another flight's through the reference area, so C_D dispersions share one model (see
-    the module docstring; agreement with :func:`simulate` then about 1e-8, not exact).
+    and ``dataclasses.replace`` on the vehicle and stages. ``workers``: processes that fly
+    a share of the flights each (this one and ``workers - 1`` forked from it after the
+    first flight has built the Functions; where forking is not safe,
+    :func:`ascent_opt.forking.fork_context`, every flight is flown here). ``jit``: compile
+    the model to C first (about 1 s per model and steering law, once per process; only
+    models that fly at least :data:`JIT_MIN_FLIGHTS` flights of the batch). ``series``:
+    also return the sampled series of each flight. ``fold_drag``: fly drag coefficients
+    that are multiples of another flight's through the reference area, so C_D dispersions
+    share one model (see the module docstring; agreement with :func:`simulate` then about
+    1e-8, not exact).
 
     The result per flight equals :func:`simulate`'s (final state and time, max q, max load
-    factor, losses, success, message, events) to rounding; see the module docstring.
+    factor, losses, success, message, events) to rounding, whatever ``workers``; see the
+    module docstring.
     """
     problems = _check(problems)
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ProblemError(f"workers = {show(workers)}: must be a positive integer")
     jit = jit and _can_jit()
     shapes = {}  # per model family, the drag coefficients met first in this batch
     contexts = [_Context(p, shapes if fold_drag else None) for p in problems]
@@ -170,12 +183,57 @@ def simulate_batch(problems, *, threads: int = 2, jit: bool = True, series: bool
             uses[m] = uses.get(m, 0) + 1
     for c in contexts:
         c.jit = jit and all(uses[m] >= JIT_MIN_FLIGHTS for m in c.models)
-    gens = [_fly(c, series) for c in contexts]
-    records = _drive(gens, max(int(threads), 1))
-    alone = np.array([r is None for r in records], dtype=bool)
-    for i in np.flatnonzero(alone):
-        records[i] = _from_trajectory(simulate(problems[i]), contexts[i], series)
-    return _result(contexts[0], records, alone, series)
+    n = len(problems)
+    fork = fork_context() if workers > 1 and n > 2 else None
+    if fork is None:
+        rows = _fly_share(contexts, series, 0, n)
+    else:  # the first flight builds (and compiles) the Functions the forked ones inherit
+        rows = _fly_share(contexts, series, 0, 1)
+        bounds = np.linspace(1, n, min(int(workers), n - 1) + 1).round().astype(int)
+        shares = [_Share(fork, contexts, series, lo, hi)
+                  for lo, hi in zip(bounds[1:-1], bounds[2:], strict=True)]
+        rows += _fly_share(contexts, series, bounds[0], bounds[1])
+        for share in shares:
+            rows += share.rows()
+    records, alone = zip(*rows, strict=True)
+    return _result(contexts[0], list(records), np.array(alone, dtype=bool), series)
+
+
+def _fly_share(contexts, series, lo, hi):
+    """``[(record, alone)]`` of flights ``lo`` to ``hi - 1``, flown together; a flight that
+    fails in the batch is flown again alone by :func:`simulate`."""
+    records = _drive([_fly(c, series) for c in contexts[lo:hi]])
+    return [(_from_flight(r), False) if r is not None
+            else (_from_trajectory(simulate(c.problem), c, series), True)
+            for c, r in zip(contexts[lo:hi], records, strict=True)]
+
+
+class _Share:
+    """Flights ``lo`` to ``hi - 1`` flown by a forked process, their rows sent back."""
+
+    def __init__(self, fork, contexts, series, lo, hi):
+        self.args = (contexts, series, lo, hi)
+        self.conn, child = fork.Pipe(duplex=False)
+        self.proc = fork.Process(target=self._main, args=(child, *self.args), daemon=True)
+        self.proc.start()
+        child.close()
+
+    @staticmethod
+    def _main(conn, contexts, series, lo, hi):
+        try:
+            conn.send(_fly_share(contexts, series, lo, hi))
+        finally:
+            conn.close()
+
+    def rows(self):
+        """The share's rows; flown here if the process sent none (it died)."""
+        try:
+            rows = self.conn.recv()
+        except (EOFError, OSError):
+            rows = None
+        self.conn.close()
+        self.proc.join()
+        return rows if rows is not None else _fly_share(*self.args)
 
 
 # ---------------------------------------------------------------- structure check
@@ -509,9 +567,10 @@ def _outcome(fl, ended):
 # ---------------------------------------------------------------- the driver
 
 
-def _drive(gens, threads):
+def _drive(gens):
     """Run the flight generators together: each round, every request of the same Function
-    is one mapped call. Returns each generator's record (None: fly it alone)."""
+    is flown in mapped calls (:func:`_chunks`). Returns each generator's record (None: fly
+    it alone)."""
     records = [None] * len(gens)
     pending = {}
     for i in range(len(gens)):
@@ -523,7 +582,7 @@ def _drive(gens, threads):
         answers = {}
         for (what, fn), ids in groups.items():
             reqs = [pending[i] for i in ids]
-            answers.update(zip(ids, (_runs if what == "run" else _outputs)(fn, reqs, threads),
+            answers.update(zip(ids, (_runs if what == "run" else _outputs)(fn, reqs),
                                strict=True))
         pending = {}
         for i, ans in answers.items():
@@ -541,9 +600,35 @@ def _advance(gens, i, answer, pending, records):
         records[i] = stop.value
 
 
+#: Columns of one mapped call at most. A map of n columns costs more to build than n
+#: calls (about 70 ms for a 1000-column grid integrator against 2.5 ms for 64), so a
+#: batch calls maps of a few sizes only: full chunks, the rest padded to a power of two.
+CHUNK = 64
+
+
+def _chunks(n):
+    """``(lo, hi, size)`` of the mapped calls covering ``n`` columns: columns lo..hi-1 in
+    a map of ``size`` >= hi - lo columns (the last column repeated to fill it; each column
+    is computed on its own, so padding changes no result)."""
+    out = []
+    for lo in range(0, n, CHUNK):
+        hi = min(lo + CHUNK, n)
+        out.append((lo, hi, 1 << (hi - lo - 1).bit_length()))
+    return out
+
+
+def _padded(a, lo, hi, size, k=1):
+    """Columns ``lo * k`` to ``hi * k - 1`` of ``a`` (column blocks of ``k``), the last
+    block repeated to ``size`` blocks."""
+    block = a[:, lo * k:hi * k]
+    if size == hi - lo:
+        return block
+    return np.hstack([block, np.tile(block[:, -k:], size - (hi - lo))])
+
+
 @lru_cache(maxsize=256)
-def _mapped(fn, n, threads):
-    return fn.map(n, "thread", threads) if threads > 1 else fn.map(n)
+def _mapped(fn, n):
+    return fn.map(n) if n > 1 else fn
 
 
 @lru_cache(maxsize=64)
@@ -555,44 +640,48 @@ def _samples(fn, k):
     return ca.Function(f"{fn.name()}_{k}", [t, x, w, p], [out])
 
 
-def _runs(fn, reqs, threads):
-    """Integrations ``fn(x0, p)`` of every request in one mapped call; a failing one
-    (None) leaves the batch."""
-    n = len(reqs)
+def _runs(fn, reqs):
+    """Integrations ``fn(x0, p)`` of every request, in mapped calls; a failing one (None)
+    leaves the batch."""
     z0 = np.column_stack([r[2] for r in reqs])
     par = np.column_stack([r[3] for r in reqs])
-    try:
-        if n == 1:
-            sol = fn(x0=z0, p=par)
-        else:
-            sol = _mapped(fn, n, min(threads, n))(x0=z0, p=par)
-    except RuntimeError:
-        if n == 1:
-            return [None]
-        return [a for r in reqs for a in _runs(fn, [r], 1)]  # find the failing ones
-    xf, qf = np.asarray(sol["xf"]), np.asarray(sol["qf"])
-    k = xf.shape[1] // n
-    return [(xf[:, j * k:(j + 1) * k], qf[:, j * k:(j + 1) * k]) for j in range(n)]
+    answers = []
+    for lo, hi, size in _chunks(len(reqs)):
+        try:
+            sol = _mapped(fn, size)(x0=_padded(z0, lo, hi, size), p=_padded(par, lo, hi, size))
+        except RuntimeError:
+            if hi - lo == 1:
+                answers.append(None)
+            else:  # find the failing ones
+                answers += [a for r in reqs[lo:hi] for a in _runs(fn, [r])]
+            continue
+        xf, qf = sol["xf"].full(), sol["qf"].full()
+        k = xf.shape[1] // size
+        answers += [(xf[:, j * k:(j + 1) * k], qf[:, j * k:(j + 1) * k])
+                    for j in range(hi - lo)]
+    return answers
 
 
-def _outputs(fn, reqs, threads):
-    """The summary outputs at every request's samples: per number of samples K, one call of
-    ``fn`` mapped over the K samples and over the requests (w and p one column each)."""
+def _outputs(fn, reqs):
+    """The summary outputs at every request's samples: per number of samples K, ``fn``
+    mapped over the K samples, in mapped calls over the requests (w and p one column
+    each)."""
     answers = [None] * len(reqs)
     by_size = {}
     for i, r in enumerate(reqs):
         by_size.setdefault(r[2].shape[1], []).append(i)
-    for size, ids in by_size.items():
-        n = len(ids)
-        ts = np.hstack([reqs[i][2] for i in ids])
+    for k, ids in by_size.items():
+        inner = _samples(fn, k) if k > 1 else fn
+        ts = np.hstack([reqs[i][2] for i in ids])  # request j: columns j k to (j + 1) k - 1
         xs = np.hstack([reqs[i][3] for i in ids])
         ws = np.column_stack([reqs[i][4] for i in ids])
         ps = np.column_stack([reqs[i][5] for i in ids])
-        inner = _samples(fn, size) if size > 1 else fn
-        f = _mapped(inner, n, min(threads, n)) if n > 1 else inner
-        out = np.asarray(f(ts, xs, ws, ps))
-        for j, i in enumerate(ids):
-            answers[i] = out[:, j * size:(j + 1) * size]
+        for lo, hi, size in _chunks(len(ids)):
+            out = _mapped(inner, size)(
+                _padded(ts, lo, hi, size, k), _padded(xs, lo, hi, size, k),
+                _padded(ws, lo, hi, size), _padded(ps, lo, hi, size)).full()
+            for j in range(hi - lo):
+                answers[ids[lo + j]] = out[:, j * k:(j + 1) * k]
     return answers
 
 
@@ -635,8 +724,7 @@ def _from_flight(record):
             "series": pieces}
 
 
-def _result(ctx, records, alone, keep):
-    recs = [r if isinstance(r, dict) else _from_flight(r) for r in records]
+def _result(ctx, recs, alone, keep):
 
     def col(key, j=None):
         return np.array([r[key] if j is None else r[key][j] for r in recs], dtype=float)
