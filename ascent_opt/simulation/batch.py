@@ -302,6 +302,7 @@ class _Context:
         self.model = self.models[0]
         self.scale = self.model.state_scale(problem)
         self.state_names = tuple(s.name for s in self.model.states)
+        self._functions = {}
 
     def params(self, stage, vertical):
         st = self.problem.vehicle.stages[stage]
@@ -314,7 +315,10 @@ class _Context:
         return p
 
     def functions(self, stage, kind, table):
-        return _functions(self.models[stage], kind, table, self.jit)
+        key = (stage, kind, table)
+        if key not in self._functions:  # (hashing a model per segment costs more)
+            self._functions[key] = _functions(self.models[stage], kind, table, self.jit)
+        return self._functions[key]
 
 
 def _shared_model(problem, cd, shapes):
@@ -604,26 +608,27 @@ def _advance(gens, i, answer, pending, records):
 #: calls (about 70 ms for a 1000-column grid integrator against 2.5 ms for 64), so a
 #: batch calls maps of a few sizes only: full chunks, the rest padded to a power of two.
 CHUNK = 64
+#: Samples of one mapped call of the summary outputs at most.
+OUTPUT_CHUNK = 4096
 
 
-def _chunks(n):
+def _chunks(n, chunk=CHUNK):
     """``(lo, hi, size)`` of the mapped calls covering ``n`` columns: columns lo..hi-1 in
     a map of ``size`` >= hi - lo columns (the last column repeated to fill it; each column
     is computed on its own, so padding changes no result)."""
     out = []
-    for lo in range(0, n, CHUNK):
-        hi = min(lo + CHUNK, n)
+    for lo in range(0, n, chunk):
+        hi = min(lo + chunk, n)
         out.append((lo, hi, 1 << (hi - lo - 1).bit_length()))
     return out
 
 
-def _padded(a, lo, hi, size, k=1):
-    """Columns ``lo * k`` to ``hi * k - 1`` of ``a`` (column blocks of ``k``), the last
-    block repeated to ``size`` blocks."""
-    block = a[:, lo * k:hi * k]
+def _padded(a, lo, hi, size):
+    """Columns lo..hi-1 of ``a``, the last one repeated to ``size`` columns."""
+    block = a[:, lo:hi]
     if size == hi - lo:
         return block
-    return np.hstack([block, np.tile(block[:, -k:], size - (hi - lo))])
+    return np.hstack([block, np.repeat(block[:, -1:], size - (hi - lo), axis=1)])
 
 
 @lru_cache(maxsize=256)
@@ -631,13 +636,23 @@ def _mapped(fn, n):
     return fn.map(n) if n > 1 else fn
 
 
-@lru_cache(maxsize=64)
-def _samples(fn, k):
-    """``fn(t, x, w, p)`` at k samples: t 1 x k, x nx x k, one w and one p."""
-    t, x = ca.MX.sym("t", 1, k), ca.MX.sym("x", fn.size1_in(1), k)
-    w, p = ca.MX.sym("w", fn.size1_in(2)), ca.MX.sym("p", fn.size1_in(3))
-    out = fn.map(k)(t, x, ca.repmat(w, 1, k), ca.repmat(p, 1, k))
-    return ca.Function(f"{fn.name()}_{k}", [t, x, w, p], [out])
+def _call(fn, args, outs):
+    """``fn`` at dense numpy inputs ``{index: array}``, returning its outputs at indices
+    ``outs`` as arrays. Through a FunctionBuffer, CasADi reads and writes the arrays'
+    memory (column-major: a transposed C array), so no DM is made either way; it raises
+    what a call raises."""
+    if not all(fn.sparsity_out(i).is_dense() for i in outs):
+        sol = fn.call({fn.name_in(i): a for i, a in args.items()})
+        return [sol[fn.name_out(i)].full() for i in outs]
+    buf, trigger = fn.buffer()
+    memory = {i: np.ascontiguousarray(np.asarray(a, dtype=float).T) for i, a in args.items()}
+    for i, a in memory.items():
+        buf.set_arg(i, memoryview(a))
+    res = [np.empty((fn.size2_out(i), fn.size1_out(i))) for i in outs]
+    for i, r in zip(outs, res, strict=True):
+        buf.set_res(i, memoryview(r))
+    trigger()
+    return [r.T for r in res]
 
 
 def _runs(fn, reqs):
@@ -647,15 +662,17 @@ def _runs(fn, reqs):
     par = np.column_stack([r[3] for r in reqs])
     answers = []
     for lo, hi, size in _chunks(len(reqs)):
+        f = _mapped(fn, size)
         try:
-            sol = _mapped(fn, size)(x0=_padded(z0, lo, hi, size), p=_padded(par, lo, hi, size))
+            xf, qf = _call(f, {f.index_in("x0"): _padded(z0, lo, hi, size),
+                               f.index_in("p"): _padded(par, lo, hi, size)},
+                           [f.index_out("xf"), f.index_out("qf")])
         except RuntimeError:
             if hi - lo == 1:
                 answers.append(None)
             else:  # find the failing ones
                 answers += [a for r in reqs[lo:hi] for a in _runs(fn, [r])]
             continue
-        xf, qf = sol["xf"].full(), sol["qf"].full()
         k = xf.shape[1] // size
         answers += [(xf[:, j * k:(j + 1) * k], qf[:, j * k:(j + 1) * k])
                     for j in range(hi - lo)]
@@ -663,26 +680,19 @@ def _runs(fn, reqs):
 
 
 def _outputs(fn, reqs):
-    """The summary outputs at every request's samples: per number of samples K, ``fn``
-    mapped over the K samples, in mapped calls over the requests (w and p one column
-    each)."""
-    answers = [None] * len(reqs)
-    by_size = {}
-    for i, r in enumerate(reqs):
-        by_size.setdefault(r[2].shape[1], []).append(i)
-    for k, ids in by_size.items():
-        inner = _samples(fn, k) if k > 1 else fn
-        ts = np.hstack([reqs[i][2] for i in ids])  # request j: columns j k to (j + 1) k - 1
-        xs = np.hstack([reqs[i][3] for i in ids])
-        ws = np.column_stack([reqs[i][4] for i in ids])
-        ps = np.column_stack([reqs[i][5] for i in ids])
-        for lo, hi, size in _chunks(len(ids)):
-            out = _mapped(inner, size)(
-                _padded(ts, lo, hi, size, k), _padded(xs, lo, hi, size, k),
-                _padded(ws, lo, hi, size), _padded(ps, lo, hi, size)).full()
-            for j in range(hi - lo):
-                answers[ids[lo + j]] = out[:, j * k:(j + 1) * k]
-    return answers
+    """The summary outputs at every request's samples: all samples of all requests (each
+    with its request's w and p) in calls of ``fn`` mapped over :data:`OUTPUT_CHUNK`
+    samples."""
+    sizes = [r[2].shape[1] for r in reqs]
+    t = np.hstack([r[2] for r in reqs])
+    x = np.hstack([r[3] for r in reqs])
+    w = np.repeat(np.column_stack([r[4] for r in reqs]), sizes, axis=1)
+    p = np.repeat(np.column_stack([r[5] for r in reqs]), sizes, axis=1)
+    out = np.hstack([
+        _call(_mapped(fn, size), dict(enumerate(_padded(a, lo, hi, size) for a in (t, x, w, p))),
+              [0])[0][:, :hi - lo]
+        for lo, hi, size in _chunks(t.shape[1], OUTPUT_CHUNK)])
+    return np.split(out, np.cumsum(sizes)[:-1], axis=1)
 
 
 # ---------------------------------------------------------------- results
