@@ -12,7 +12,16 @@ flown by
 Prints flights/s of each, their ratio, and the largest relative difference between the two
 over the looped flights in final mass, altitude, speed, time and max q (0: bit for bit).
 ``--cd`` also disperses the C_D(Mach) table (scaled by a factor per stage), flown with
-``fold_drag=True``. Run: ``python benchmarks/bench_batch.py [--n 1000] [--loop 100]``.
+``fold_drag=True``.
+
+``--floor`` also prints what bounds the ratio when the batch must give simulate's numbers:
+the seconds the batch (in one process) spends inside the mapped CVODES calls, which no
+rearrangement of the same integrations removes, and the ratio the loop would have to a
+batch doing only that work on ``--workers`` processes; and how far simulate's own numbers
+are from a reference flown at CVODES tolerance 1e-13 (any other integration of the same
+flights differs from simulate's by about that much).
+
+Run: ``python benchmarks/bench_batch.py [--n 1000] [--loop 100] [--floor]``.
 """
 
 import argparse
@@ -58,6 +67,8 @@ def main():
     ap.add_argument("--loop", type=int, default=100, help="flights flown by the loop")
     ap.add_argument("--workers", type=int, default=2, help="processes of the batch")
     ap.add_argument("--cd", action="store_true", help="disperse C_D too (fold_drag=True)")
+    ap.add_argument("--floor", action="store_true",
+                    help="also the CVODES time floor and simulate's own integration error")
     args = ap.parse_args()
     problems = dispersed(load_problem("two_stage"), args.n, cd=args.cd)
     opts = {"workers": args.workers, "fold_drag": args.cd}
@@ -90,6 +101,46 @@ def main():
           f"(timed on {args.loop}, scaled)")
     print(f"  ratio:                   {t_loop / t_batch:8.1f} x")
     print(f"  max relative difference: {worst:.3g} ({', '.join(KEYS)}; {args.loop} flights)")
+    if args.floor:
+        floor(problems, opts, loop, t_loop, args.workers)
+
+
+def floor(problems, opts, loop, t_loop, workers):
+    """Print the batch's CVODES seconds (one process) and simulate's own error."""
+    from ascent_opt.simulation import batch as batch_module
+    from ascent_opt.simulation import simulate as simulate_module
+
+    inside = [0.0]
+    runs = batch_module._runs
+
+    def timed(fn, reqs):
+        t = time.perf_counter()
+        out = runs(fn, reqs)
+        inside[0] += time.perf_counter() - t
+        return out
+
+    batch_module._runs = timed
+    try:
+        t = time.perf_counter()
+        simulate_batch(problems, **{**opts, "workers": 1})
+        total = time.perf_counter() - t
+    finally:
+        batch_module._runs = runs
+    cvodes = inside[0]
+    print(f"  one process: {total:.2f} s, of which {cvodes:.2f} s in the mapped CVODES calls; "
+          f"loop / (that on {workers} processes) = {t_loop / (cvodes / workers):.1f} x at most")
+    tol = simulate_module.TOL
+    simulate_module.TOL = 1e-13
+    simulate_module.integrators.cache_clear()
+    try:
+        reference = [simulate(p).summary() for p in problems[: len(loop)]]
+    finally:
+        simulate_module.TOL = tol
+        simulate_module.integrators.cache_clear()
+    errors = {k: max(abs(tr.summary()[k] - r[k]) / abs(r[k])
+                     for tr, r in zip(loop, reference, strict=True)) for k in KEYS}
+    print(f"  simulate (tol {tol:g}) against tol 1e-13, largest relative difference over "
+          f"{len(loop)} flights: " + ", ".join(f"{k} {v:.1e}" for k, v in errors.items()))
 
 
 if __name__ == "__main__":
