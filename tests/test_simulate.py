@@ -152,7 +152,16 @@ def test_event_locator_returns_exact_root():
     """On g(dt) = dt - 0.25 sampled on a grid the locator returns 0.25: the cubic through
     the grid values is exact for a linear g, and an exact hit g = 0 ends the search on the
     root, not on a bracket end."""
-    from ascent_opt.simulation.simulate import _locate
+    from ascent_opt.simulation.simulate import locate_steps
+
+    def _locate(g_at, ts, g, k):  # each step the locator asks for, evaluated at once
+        steps = locate_steps(ts, g, k)
+        try:
+            dt = next(steps)
+            while True:
+                dt = steps.send(g_at(dt))
+        except StopIteration as done:
+            return done.value
 
     def g_at(dt):
         return dt - 0.25, np.array([[dt]]), np.array([[dt]])

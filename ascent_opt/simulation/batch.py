@@ -70,7 +70,8 @@ from .simulate import (
     fly_stages,
     integrators,
     liftoff_thrust_to_weight,
-    locate_steps,
+    segment_end,
+    segment_steps,
     simulate,
 )
 from .trajectory import Event
@@ -449,7 +450,9 @@ def _gathered(fl, steps):
 
 def _segment(fl, name, stage, kind, w, duration, vertical=False, stops=(), table=(),
              horizon=None):
-    """:meth:`Flight.segment` of the simulator, step for step; returns the stop's name."""
+    """:meth:`Flight.segment` of the simulator: the same
+    :func:`~ascent_opt.simulation.simulate.segment_steps`, its integrations and output
+    evaluations asked of the driver; returns the stop's name."""
     ctx = fl.ctx
     if kind == "pitch_table":  # as Flight.segment: the guidance's table
         table = ctx.problem.guidance.pitch_table
@@ -458,57 +461,28 @@ def _segment(fl, name, stage, kind, w, duration, vertical=False, stops=(), table
     scale = ctx.scale
     w = np.atleast_1d(np.asarray(w, dtype=float))
     tail = np.concatenate([scale, p, w])
-    iout = {n: i for i, n in enumerate(fns.output_names)}
     if duration < 0:
         raise _Alone
-
-    def run(fn, t0, z0, dt):
-        xs, qs = yield ("run", fn, z0, np.concatenate([[t0, dt], tail]))
-        return xs * scale[:, None], qs
-
-    def evaluate(ts, xs):
-        out = yield ("out", fns.outputs, np.atleast_2d(ts), xs, w, p)
-        return out
-
-    def stop_values(out):
-        return np.array([s.direction * (out[iout[s.output]] - s.level) for s in stops]).T
-
-    flown, hit, t_end = 0, None, fl.t + duration
-    x, t, loss = fl.x, fl.t, np.zeros(len(LOSS_SERIES))
-    while hit is None:
-        dur = t_end - t if horizon is None else min(horizon, t_end - t)
-        xs, qs = yield from run(fns.grid, t, x / scale, dur)
-        ts = t + np.linspace(0.0, 1.0, N_GRID) * dur
-        out = yield from evaluate(ts, xs)
-        if stops and dur > 0:
-            g = stop_values(out)
-            crossed = np.argwhere((g[:-1] <= 0) & (g[1:] > 0))
-            if g[0].max() > 0 and not flown:
-                hit = stops[int(np.argmax(g[0]))]
-                ts, xs, qs, out = ts[:1], xs[:, :1], qs[:, :1], out[:, :1]
-            elif crossed.size:
-                k = int(crossed[:, 0].min())
-                j = int(crossed[crossed[:, 0] == k][0, 1])
-                hit = stops[j]
-
-                def g_at(dt, k=k, ts=ts, xs=xs, j=j):
-                    xe, qe = yield from run(fns.step, ts[k], xs[:, k] / scale, dt)
-                    oe = yield from evaluate([ts[k] + dt], xe)
-                    return stop_values(oe)[0, j], xe, qe
-
-                dt_hit, x_hit, q_hit = yield from _locate(g_at, ts, g[:, j], k)
-                ts = np.append(ts[: k + 1], ts[k] + dt_hit)
-                xs = np.column_stack([xs[:, : k + 1], x_hit])
-                qs = np.column_stack([qs[:, : k + 1], qs[:, k: k + 1] + q_hit])
-                out_hit = yield from evaluate(ts[-1:], xs[:, -1:])
-                out = np.column_stack([out[:, : k + 1], out_hit])
-        first = 1 if flown else 0  # a piece starts where the last one ended
-        flown += 1
-        _record(fl, len(fl.chunks), ts[first:], xs[:, first:], out[:, first:],
-                fl.loss[:, None] + (loss[:, None] + qs[:, first:]), fns.output_names)
-        t, x, loss = float(ts[-1]), xs[:, -1].copy(), loss + qs[:, -1]
-        if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
-            break
+    rows = [fns.output_names.index(s.output) for s in stops]
+    flown = []
+    steps = segment_steps(fl.t, fl.x, duration, stops, rows, horizon, flown)
+    try:
+        request = next(steps)
+        while True:
+            what, *args = request
+            if what == "evaluate":
+                answer = yield ("out", fns.outputs, np.atleast_2d(args[0]), args[1], w, p)
+            else:
+                t0, x0, dt = args
+                fn = fns.grid if what == "grid" else fns.step
+                xs, qs = yield ("run", fn, x0 / scale, np.concatenate([[t0, dt], tail]))
+                answer = (xs * scale[:, None], qs)
+            request = steps.send(answer)
+    except StopIteration as done:
+        hit = done.value
+    for ts, xs, out, losses in flown:
+        _record(fl, len(fl.chunks), ts, xs, out, fl.loss[:, None] + losses, fns.output_names)
+    t, x, loss = segment_end(flown, fl.t, fl.x)
     fl.chunks.append(name)
     fl.t, fl.x, fl.loss = t, x, fl.loss + loss
     if hit is not None:
@@ -540,19 +514,6 @@ def _record(fl, phase, ts, xs, out, losses, output_names):
         piece.update({n: out[i] for i, n in enumerate(output_names)})
         piece.update({n: losses[i] for i, n in enumerate(LOSS_SERIES)})
         fl.pieces.append(piece)
-
-
-def _locate(g_at, ts, g, k, max_iter=30):
-    """The simulator's event location (:func:`~ascent_opt.simulation.simulate.locate_steps`),
-    its integrations asked for through ``g_at`` (a generator of requests)."""
-    steps = locate_steps(ts, g, k, max_iter)
-    try:
-        dt = next(steps)
-        while True:
-            result = yield from g_at(dt)
-            dt = steps.send(result)
-    except StopIteration as done:
-        return done.value
 
 
 def _outcome(fl, ended):

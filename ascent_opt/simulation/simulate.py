@@ -181,68 +181,45 @@ class Flight:
         w = np.atleast_1d(np.asarray(w, dtype=float))
         iout = {n: i for i, n in enumerate(integ.output_names)}
 
-        def run(fn, t0, z0, dt):
+        nu = len(model.controls)
+
+        def answer(request):
+            what, *args = request
+            if what == "evaluate":  # the controls, then every output
+                u, out = integ.evaluate(np.atleast_2d(args[0]), args[1], w, p)
+                return np.vstack([np.asarray(u), np.asarray(out)])
+            t0, x0, dt = args
+            fn = integ.grid if what == "grid" else integ.step
             try:
-                sol = fn(x0=z0, p=np.concatenate([[t0, dt], scale, p, w]))
+                sol = fn(x0=x0 / scale, p=np.concatenate([[t0, dt], scale, p, w]))
             except RuntimeError as e:
                 raise SimulationError(
                     f"integrator failed in phase {name} at t = {t0:.1f} s: {_cvodes_flag(e)}"
                 ) from None
             return np.asarray(sol["xf"]) * scale[:, None], np.asarray(sol["qf"])
 
-        def evaluate(ts, xs):
-            u, out = integ.evaluate(np.atleast_2d(ts), xs, w, p)
-            return np.asarray(u), np.asarray(out)
-
-        def stop_values(out):
-            return np.array([s.direction * (out[iout[s.output]] - s.level) for s in stops]).T
-
-        pieces, hit, t_end = [], None, self.t + duration
-        x, t, loss = self.x, self.t, np.zeros(len(LOSS_SERIES))
+        flown = []
         if failure is None and duration < 0:
             failure = SimulationError(
                 f"time does not advance: phase {name} would last {duration:.1f} s from "
-                f"t = {t:.1f} s", "time_not_advancing")
-        try:
-            while hit is None and failure is None:
-                dur = t_end - t if horizon is None else min(horizon, t_end - t)
-                xs, qs = run(integ.grid, t, x / scale, dur)
-                ts = t + np.linspace(0.0, 1.0, N_GRID) * dur
-                us, out = evaluate(ts, xs)
-                if stops and dur > 0:
-                    g = stop_values(out)
-                    crossed = np.argwhere((g[:-1] <= 0) & (g[1:] > 0))
-                    if g[0].max() > 0 and not pieces:  # already past a stop: it happens at once
-                        hit, k = stops[int(np.argmax(g[0]))], 0
-                        ts, xs, qs, us, out = ts[:1], xs[:, :1], qs[:, :1], us[:, :1], out[:, :1]
-                    elif crossed.size:
-                        k = int(crossed[:, 0].min())
-                        j = int(crossed[crossed[:, 0] == k][0, 1])
-                        hit = stops[j]
-
-                        def g_at(dt, k=k, ts=ts, xs=xs, j=j):
-                            xe, qe = run(integ.step, ts[k], xs[:, k] / scale, dt)
-                            _, oe = evaluate([ts[k] + dt], xe)
-                            return stop_values(oe)[0, j], xe, qe
-
-                        dt_hit, x_hit, q_hit = _locate(g_at, ts, g[:, j], k)
-                        ts = np.append(ts[: k + 1], ts[k] + dt_hit)
-                        xs = np.column_stack([xs[:, : k + 1], x_hit])
-                        qs = np.column_stack([qs[:, : k + 1], qs[:, k : k + 1] + q_hit])
-                        u_hit, out_hit = evaluate(ts[-1:], xs[:, -1:])
-                        us = np.column_stack([us[:, : k + 1], u_hit])
-                        out = np.column_stack([out[:, : k + 1], out_hit])
-                first = 1 if pieces else 0  # a piece starts where the last one ended
-                pieces.append((ts[first:], xs[:, first:], us[:, first:], out[:, first:],
-                               loss[:, None] + qs[:, first:]))
-                t, x, loss = float(ts[-1]), xs[:, -1].copy(), loss + qs[:, -1]
-                if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
-                    break
-        except SimulationError as e:
-            failure = e
+                f"t = {self.t:.1f} s", "time_not_advancing")
+        hit = None
+        if failure is None:
+            steps = segment_steps(self.t, self.x, duration, stops,
+                                  [nu + iout[s.output] for s in stops], horizon, flown)
+            try:
+                request = next(steps)
+                while True:
+                    request = steps.send(answer(request))
+            except StopIteration as done:
+                hit = done.value
+            except SimulationError as e:
+                failure = e
+        t, x, loss = segment_end(flown, self.t, self.x)
+        pieces = [(ts, xs, ev[:nu], ev[nu:], losses) for ts, xs, ev, losses in flown]
         if not pieces:  # nothing flown: the state where the flight stops, as one sample
-            us, out = evaluate([t], x[:, None])
-            pieces.append((np.array([t]), x[:, None], us, out, loss[:, None]))
+            ev = answer(("evaluate", [t], x[:, None]))
+            pieces.append((np.array([t]), x[:, None], ev[:nu], ev[nu:], loss[:, None]))
         ts, xs, us, out, qs = (np.concatenate(a, axis=-1) for a in zip(*pieces, strict=True))
         series = {n: out[i] for i, n in enumerate(integ.output_names)}
         series.update({n: xs[i] for i, n in enumerate(names(model.states))})
@@ -260,11 +237,83 @@ class Flight:
         return hit.name if hit is not None else None
 
 
+def segment_steps(t, x, duration, stops=(), stop_rows=(), horizon=None, flown=None):
+    """One segment's integration from time ``t`` (s) and state ``x`` (SI), as a generator
+    of requests (:meth:`Flight.segment` answers them at once, the batch simulator gathers
+    those of many flights):
+
+    * ``("grid", t0, x0, dt)`` and ``("step", t0, x0, dt)``: integrate from ``t0`` for
+      ``dt`` on the output grid or to the end only; answered by ``(xs, qs)``, the states
+      (SI) and loss integrals there;
+    * ``("evaluate", ts, xs)``: the outputs at those samples, answered by a 2-D array whose
+      rows ``stop_rows`` are the outputs the ``stops`` watch.
+
+    The segment lasts ``duration`` s, in pieces of at most ``horizon`` s, unless a stop is
+    crossed first (found on the grid, located by :func:`locate_steps`). Each flown piece is
+    appended to ``flown`` as it is flown, ``(ts, xs, outputs, losses)`` (losses from the
+    segment's start; a piece starts where the last one ended), so a caller whose
+    integration fails keeps what was flown; returns the stop that ended the segment, or
+    None.
+    """
+    flown = [] if flown is None else flown
+
+    def stop_values(out):
+        return np.array([s.direction * (out[r] - s.level)
+                         for s, r in zip(stops, stop_rows, strict=True)]).T
+
+    hit, t_end = None, t + duration
+    loss = np.zeros(len(LOSS_SERIES))
+    while hit is None:
+        dur = t_end - t if horizon is None else min(horizon, t_end - t)
+        xs, qs = yield ("grid", t, x, dur)
+        ts = t + np.linspace(0.0, 1.0, N_GRID) * dur
+        out = yield ("evaluate", ts, xs)
+        if stops and dur > 0:
+            g = stop_values(out)
+            crossed = np.argwhere((g[:-1] <= 0) & (g[1:] > 0))
+            if g[0].max() > 0 and not flown:  # already past a stop: it happens at once
+                hit = stops[int(np.argmax(g[0]))]
+                ts, xs, qs, out = ts[:1], xs[:, :1], qs[:, :1], out[:, :1]
+            elif crossed.size:
+                k = int(crossed[:, 0].min())
+                j = int(crossed[crossed[:, 0] == k][0, 1])
+                hit = stops[j]
+                locate = locate_steps(ts, g[:, j], k)
+                try:
+                    dt = next(locate)
+                    while True:
+                        xe, qe = yield ("step", ts[k], xs[:, k], dt)
+                        oe = yield ("evaluate", [ts[k] + dt], xe)
+                        dt = locate.send((stop_values(oe)[0, j], xe, qe))
+                except StopIteration as done:
+                    dt_hit, x_hit, q_hit = done.value
+                ts = np.append(ts[: k + 1], ts[k] + dt_hit)
+                xs = np.column_stack([xs[:, : k + 1], x_hit])
+                qs = np.column_stack([qs[:, : k + 1], qs[:, k : k + 1] + q_hit])
+                out_hit = yield ("evaluate", ts[-1:], xs[:, -1:])
+                out = np.column_stack([out[:, : k + 1], out_hit])
+        first = 1 if flown else 0  # a piece starts where the last one ended
+        flown.append((ts[first:], xs[:, first:], out[:, first:], loss[:, None] + qs[:, first:]))
+        t, x, loss = float(ts[-1]), xs[:, -1].copy(), loss + qs[:, -1]
+        if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
+            break
+    return hit
+
+
+def segment_end(flown, t, x):
+    """``(t, x, loss)`` where the pieces ``flown`` (of :func:`segment_steps`) end: the
+    segment's start ``t``, ``x`` and no loss when nothing was flown."""
+    if not flown:
+        return t, x, np.zeros(len(LOSS_SERIES))
+    ts, xs, _, losses = flown[-1]
+    return float(ts[-1]), xs[:, -1].copy(), losses[:, -1].copy()
+
+
 def locate_steps(ts, g, k, max_iter=30):
     """Time after ``ts[k]`` where g crosses zero upward in (ts[k], ts[k+1]], as a generator:
     it yields each step ``dt`` it needs evaluated and is sent back ``(g, x, q)`` there (an
-    integration from ``ts[k]``: :func:`_locate` runs them at once, the batch simulator
-    gathers those of many flights); it returns ``(dt, x, q)`` at the crossing.
+    integration from ``ts[k]``, asked for by :func:`segment_steps`); it returns
+    ``(dt, x, q)`` at the crossing.
 
     Starts from the cubic through the grid values around the crossing, then an
     Illinois (safeguarded secant) iteration; stops when |g| < 1e-11 of its change over the
@@ -304,17 +353,6 @@ def locate_steps(ts, g, k, max_iter=30):
     if xb is None:
         gb, xb, qb = yield b
     return b, xb[:, -1], qb[:, -1:]
-
-
-def _locate(g_at, ts, g, k, max_iter=30):
-    """:func:`locate_steps` with each step evaluated at once by ``g_at(dt)``."""
-    steps = locate_steps(ts, g, k, max_iter)
-    try:
-        dt = next(steps)
-        while True:
-            dt = steps.send(g_at(dt))
-    except StopIteration as done:
-        return done.value
 
 
 def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
