@@ -32,10 +32,11 @@ picklable top-level callable ``task(problem) -> dict``.
 Execution: ``workers=1`` without a ``timeout`` runs the cases in this process; otherwise
 each of ``workers`` worker processes (never threads: IPOPT is not thread-safe) runs one
 case at a time, fed through a pipe. On Linux, from a process that runs no other Python
-thread, the workers are forked: they start in milliseconds with this process's imported
-modules and built CasADi Functions (and a task defined in a notebook or script works
-without a ``__main__`` guard); elsewhere they are spawned, importing the package afresh
-(about 0.6 s each). Faults are data: a case that raises is recorded
+thread (a script, a terminal session; not a Jupyter kernel, which runs several), the
+workers are forked: they start in milliseconds with this process's imported modules and
+built CasADi Functions, and a script needs no ``__main__`` guard; elsewhere they are
+spawned, importing the package afresh (about 0.6 s each), and a ``task`` must be
+importable. Faults are data: a case that raises is recorded
 failed with the exception's text; a case past ``timeout`` seconds is recorded failed
 ("timed out after X s") and its worker is terminated and replaced; a worker that dies
 mid-case (a crash in native code, ``os._exit``) is recorded failed with its exit code and
