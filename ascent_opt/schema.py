@@ -14,7 +14,7 @@ docstring has no ``Parameters`` entry (``_DOC``), units no docstring or check na
 (``_HAND``). ``tests/test_schema.py`` checks every field is in the schema, every bound the
 schema states is one the classes enforce, and the committed files are up to date.
 
-Write the schema (package data, ``ascent_opt/schema/problem.schema.json``) and, for the docs,
+Write the schema (package data, ``ascent_opt/schemas/problem.schema.json``) and, for the docs,
 the Markdown reference (``--check``: write nothing, exit 1 if a file is stale)::
 
     python -m ascent_opt.schema --markdown docs/guide/problem-reference.md
@@ -58,7 +58,7 @@ __all__ = ["SCHEMA_PATH", "SECTIONS", "problem_schema", "reference_markdown", "s
            "main"]
 
 #: The committed schema, package data.
-SCHEMA_PATH = Path(str(resources.files("ascent_opt").joinpath("schema/problem.schema.json")))
+SCHEMA_PATH = Path(str(resources.files("ascent_opt").joinpath("schemas/problem.schema.json")))
 
 #: The problem file's tables in reading order: (TOML header, dataclass, how it is written).
 SECTIONS = (

@@ -102,8 +102,9 @@ def test_changelog_has_the_current_version():
 
 def test_py_typed_is_package_data():
     assert (Path(ascent_opt.__file__).parent / "py.typed").is_file()
-    data = PYPROJECT["tool"]["setuptools"]["package-data"]["ascent_opt"]
-    assert "py.typed" in data and "problems/*.toml" in data
+    data = PYPROJECT["tool"]["setuptools"]["package-data"]
+    assert "py.typed" in data["ascent_opt"] and "*.toml" in data["ascent_opt.problems"]
+    assert "*.json" in data["ascent_opt.schemas"]
 
 
 def test_wheel_ships_py_typed_license_and_metadata(tmp_path):
@@ -128,6 +129,9 @@ def test_wheel_ships_py_typed_license_and_metadata(tmp_path):
         metadata = z.read(f"{dist_info}/METADATA").decode()
     assert "ascent_opt/py.typed" in names
     assert "ascent_opt/problems/ascent200.toml" in names
+    assert "ascent_opt/studies/ascent200_q_tw.toml" in names
+    assert "ascent_opt/schemas/problem.schema.json" in names
+    assert "is absent from the `packages` configuration" not in run.stdout + run.stderr
     assert f"{dist_info}/licenses/LICENSE" in names
     assert f"\nVersion: {VERSION}\n" in metadata
     assert "\nLicense-Expression: MIT\n" in metadata

@@ -1,4 +1,4 @@
-"""The problem-file JSON Schema (``ascent_opt/schema/problem.schema.json``) and its Markdown
+"""The problem-file JSON Schema (``ascent_opt/schemas/problem.schema.json``) and its Markdown
 reference (``docs/guide/problem-reference.md``) are generated from the problem dataclasses,
 up to date, accept every bundled problem, reject bad files, cover every field and state only
 bounds the dataclasses enforce."""
