@@ -95,6 +95,22 @@ def test_a_share_whose_process_dies_is_flown_here(monkeypatch):
         simulate_batch(problems, workers=0)
 
 
+def test_workers_where_forking_is_unsafe_fly_here_and_say_so():
+    import threading
+
+    problems = dispersed(load_problem("two_stage"), 3, 9)
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        with pytest.warns(RuntimeWarning, match="flown in this process"):
+            result = simulate_batch(problems, jit=False, workers=2)
+    finally:
+        stop.set()
+        other.join()
+    assert_agrees(problems, result, rtol=0)
+
+
 def test_compiled_model_gives_the_same_numbers():
     problems = dispersed(load_problem("two_stage"), 3, 2)
     a = simulate_batch(problems, jit=False)

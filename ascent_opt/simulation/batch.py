@@ -51,6 +51,7 @@ its numbers come from that trajectory (``BatchResult.alone`` marks it).
 """
 
 import tempfile
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -160,7 +161,8 @@ def simulate_batch(problems, *, workers: int = 1, jit: bool = True, series: bool
     and ``dataclasses.replace`` on the vehicle and stages. ``workers``: processes that fly
     a share of the flights each (this one and ``workers - 1`` forked from it after the
     first flight has built the Functions; where forking is not safe,
-    :func:`ascent_opt.forking.fork_context`, every flight is flown here). ``jit``: compile
+    :func:`ascent_opt.forking.fork_context`, every flight is flown here, with a
+    RuntimeWarning). ``jit``: compile
     the model to C first (about 1 s per model and steering law, once per process; only
     models that fly at least :data:`JIT_MIN_FLIGHTS` flights of the batch). ``series``:
     also return the sampled series of each flight. ``fold_drag``: fly drag coefficients
@@ -186,6 +188,11 @@ def simulate_batch(problems, *, workers: int = 1, jit: bool = True, series: bool
         c.jit = jit and all(uses[m] >= JIT_MIN_FLIGHTS for m in c.models)
     n = len(problems)
     fork = fork_context() if workers > 1 and n > 2 else None
+    if workers > 1 and n > 2 and fork is None:
+        warnings.warn(f"simulate_batch: workers = {workers}, but worker processes are forked "
+                      "only on Linux from a process with no other thread running (not a "
+                      "Jupyter kernel); all flights are flown in this process",
+                      RuntimeWarning, stacklevel=2)
     if fork is None:
         rows = _fly_share(contexts, series, 0, n)
     else:  # the first flight builds (and compiles) the Functions the forked ones inherit
