@@ -6,8 +6,6 @@ problem can be written in Python or as a TOML file (:func:`load_problem`).
 
 import math
 import os
-import stat
-import tomllib
 from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
 from importlib import resources
 from pathlib import Path
@@ -25,6 +23,7 @@ from .validation import (
     plain_numbers,
     positive,
     positive_or_inf,
+    read_toml,
     show,
     table_rows,
     text,
@@ -514,31 +513,34 @@ def bundled_problems() -> list[str]:
     return sorted(p.stem for p in PROBLEMS_DIR.glob("*.toml"))
 
 
-def resolve_problem_path(name_or_path):
-    """Path of a problem file given a path or the name of a bundled problem."""
+def resolve_bundled(name_or_path, folder, what):
+    """Path of a TOML file given its path or the name of one bundled in ``folder`` (``what``:
+    "problem", "study", named in the errors)."""
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.exists():
         if not p.exists():
-            raise ProblemError(f"problem file {str(p)!r} does not exist")
+            raise ProblemError(f"{what} file {str(p)!r} does not exist")
         return p
-    bundled = PROBLEMS_DIR / f"{name_or_path}.toml"
+    bundled = Path(folder) / f"{name_or_path}.toml"
     if bundled.exists():
         return bundled
-    raise ProblemError(
-        f"problem {name_or_path!r} is neither a file nor a bundled problem; bundled: "
-        + ", ".join(bundled_problems())
-    )
+    names = sorted(q.stem for q in Path(folder).glob("*.toml"))
+    raise ProblemError(f"{what} {str(name_or_path)!r} is neither a file nor a bundled {what}; "
+                       f"bundled: {', '.join(names) or '(none)'}")
 
 
-#: Largest problem file read (bytes): real ones are a few kB; this bounds memory and time.
-MAX_FILE_SIZE = 1 << 20
+def resolve_problem_path(name_or_path):
+    """Path of a problem file given a path or the name of a bundled problem."""
+    return resolve_bundled(name_or_path, PROBLEMS_DIR, "problem")
 
 
 def load_problem(name_or_path: str | os.PathLike) -> Problem:
     """Load and validate a problem from a TOML file or a bundled problem name.
 
-    Files larger than ``MAX_FILE_SIZE`` (1 MiB) and anything but a regular file (directories,
-    devices, FIFOs) are refused with a ProblemError, as are malformed or too deeply nested TOML.
+    Files larger than 1 MiB (``validation.MAX_FILE_SIZE``) and anything but a regular file
+    (directories, devices, FIFOs) are refused with a ProblemError, as are malformed or too
+    deeply nested TOML (:func:`~ascent_opt.validation.read_toml`; study and wind-case files
+    are read the same way).
     """
     if not isinstance(name_or_path, (str, os.PathLike)):
         raise ProblemError(f"problem = {show(name_or_path)}: give the path of a .toml file or "
@@ -551,50 +553,9 @@ def load_problem(name_or_path: str | os.PathLike) -> Problem:
         reason = getattr(e, "strerror", None) or str(e)
         raise ProblemError(f"problem {show(str(name_or_path))}: cannot be opened ({reason}); "
                            "give the path of a .toml file or a bundled problem name") from None
-    source = _read_problem_file(path)
-    try:
-        data = tomllib.loads(source)
-    except tomllib.TOMLDecodeError as e:
-        raise ProblemError(f"{path}: not valid TOML: {e}") from None
-    except ValueError:  # int() refuses integers beyond 4300 digits
-        raise ProblemError(f"{path}: not valid TOML: an integer of more digits than Python reads "
-                           "(4300); no problem needs one, check the numbers") from None
-    except (RecursionError, MemoryError):
-        raise ProblemError(f"{path}: not valid TOML: nested too deeply to parse; a problem "
-                           "file needs only a few levels of tables and arrays") from None
+    data = read_toml(path, "problem")
     data.setdefault("name", path.stem)
     return problem_from_dict(data)
-
-
-def _read_problem_file(path):
-    """The text of a regular file of at most MAX_FILE_SIZE bytes, decoded as UTF-8."""
-    limit = f"{MAX_FILE_SIZE / 2**20:g} MiB"
-    try:  # O_NONBLOCK: opening a FIFO must not wait for a writer
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
-    except OSError as e:
-        raise ProblemError(f"problem file '{path}' cannot be read ({e.strerror}); check that it "
-                           "exists and is readable") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        if not stat.S_ISREG(mode):
-            kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
-                    else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
-                    else "not a regular file")
-            raise ProblemError(f"problem file '{path}' is {kind}: give the path of a regular "
-                               ".toml file")
-        with os.fdopen(fd, "rb", closefd=False) as f:
-            raw = f.read(MAX_FILE_SIZE + 1)
-    except OSError as e:
-        raise ProblemError(f"problem file '{path}' cannot be read ({e.strerror})") from None
-    finally:
-        os.close(fd)
-    if len(raw) > MAX_FILE_SIZE:
-        raise ProblemError(f"problem file '{path}' is larger than the {limit} limit: a problem "
-                           "file is a few kB of TOML; check that this is the right file")
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise ProblemError(f"{path}: not valid TOML: {e}") from None
 
 
 def problem_from_dict(data):

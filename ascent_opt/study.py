@@ -66,7 +66,7 @@ from statistics import NormalDist
 import numpy as np
 
 from .forking import fork_context
-from .validation import ProblemError, show
+from .validation import ProblemError, read_toml, show
 
 DESIGNS = ("grid", "lhs", "montecarlo")
 TASKS = ("solve", "simulate")
@@ -954,16 +954,9 @@ def bundled_studies():
 
 def resolve_study_path(name_or_path):
     """Path of a study file given a path or the name of a bundled study."""
-    p = Path(name_or_path)
-    if p.exists() or p.suffix == ".toml":
-        if not p.is_file():
-            raise ProblemError(f"study file {str(p)!r} does not exist or is not a file")
-        return p
-    bundled = STUDIES_DIR / f"{name_or_path}.toml"
-    if bundled.is_file():
-        return bundled
-    raise ProblemError(f"study {str(name_or_path)!r} is neither a file nor a bundled study; "
-                       f"bundled: {', '.join(bundled_studies()) or '(none)'}")
+    from .problem import resolve_bundled
+
+    return resolve_bundled(name_or_path, STUDIES_DIR, "study")
 
 
 def load_study(name_or_path):
@@ -984,18 +977,11 @@ def load_study(name_or_path):
         "limits.max_dynamic_pressure" = [30000, 40000, 50000]
         "vehicle.stages[0].isp_vac" = {dist = "normal", mean = 300, sd = 3}
     """
-    import tomllib
-
     from .problem import load_problem
 
     path = resolve_study_path(name_or_path)
     where = f"study file '{path}'"
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise ProblemError(f"{where}: not valid TOML: {e}") from None
-    except OSError as e:
-        raise ProblemError(f"{where} cannot be read ({e.strerror})") from None
+    data = read_toml(path, "study")
 
     def bad(key, message):
         return ProblemError(f"{where}, key {key}: {message}")

@@ -2,7 +2,10 @@
 
 import math
 import numbers
+import os
 import reprlib
+import stat
+import tomllib
 
 import numpy as np
 
@@ -147,3 +150,47 @@ def _in(unit):
 
 def _fmt(x, unit):
     return f"{x:g} {unit}".rstrip()
+
+
+#: Largest input file read (bytes): real ones are a few kB; this bounds memory and time.
+MAX_FILE_SIZE = 1 << 20
+
+
+def read_toml(path, what):
+    """The TOML file at ``path`` as a dict; any failure is a ProblemError naming the file as
+    ``"{what} file"`` (``what``: "problem", "study", ...). Only a regular file of at most
+    ``MAX_FILE_SIZE`` bytes of UTF-8 is read (a directory, FIFO or device is refused, and a
+    FIFO is never waited on)."""
+    limit = f"{MAX_FILE_SIZE / 2**20:g} MiB"
+    try:  # O_NONBLOCK: opening a FIFO must not wait for a writer
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
+    except OSError as e:
+        raise ProblemError(f"{what} file '{path}' cannot be read ({e.strerror}); check that it "
+                           "exists and is readable") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                    else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+                    else "not a regular file")
+            raise ProblemError(f"{what} file '{path}' is {kind}: give the path of a regular "
+                               ".toml file")
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            raw = f.read(MAX_FILE_SIZE + 1)
+    except OSError as e:
+        raise ProblemError(f"{what} file '{path}' cannot be read ({e.strerror})") from None
+    finally:
+        os.close(fd)
+    if len(raw) > MAX_FILE_SIZE:
+        raise ProblemError(f"{what} file '{path}' is larger than the {limit} limit: a {what} "
+                           "file is a few kB of TOML; check that this is the right file")
+    try:
+        return tomllib.loads(raw.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ProblemError(f"{path}: not valid TOML: {e}") from None
+    except ValueError:  # int() refuses integers beyond 4300 digits
+        raise ProblemError(f"{path}: not valid TOML: an integer of more digits than Python reads "
+                           f"(4300); no {what} file needs one, check the numbers") from None
+    except (RecursionError, MemoryError):
+        raise ProblemError(f"{path}: not valid TOML: nested too deeply to parse; a {what} "
+                           "file needs only a few levels of tables and arrays") from None

@@ -200,7 +200,7 @@ def test_load_wind_cases_errors_name_file_case_and_field(tmp_path, body, files, 
 
 
 def test_load_wind_cases_missing_file(tmp_path):
-    with pytest.raises(ProblemError, match="absent.toml: cannot read"):
+    with pytest.raises(ProblemError, match="wind-case file .*absent.toml. cannot be read"):
         load_wind_cases(tmp_path / "absent.toml")
 
 

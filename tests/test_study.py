@@ -439,3 +439,17 @@ def test_the_table_as_parquet(q_grid, tmp_path):
     back = pd.read_parquet(result.to_parquet(tmp_path / "study.parquet"))
     assert back["objective"].tolist() == [r["objective"] for r in result.rows]
     assert list(back.columns) == result.columns()
+
+
+def test_study_and_wind_files_are_read_as_carefully_as_problem_files(tmp_path):
+    """One reader for every TOML input: a directory or an oversized file is refused by name."""
+    from ascent_opt.models.winds import load_wind_cases
+
+    folder = tmp_path / "folder.toml"
+    folder.mkdir()
+    with pytest.raises(ProblemError, match=r"study file '.*folder\.toml' is a directory"):
+        load_study(folder)
+    big = tmp_path / "big.toml"
+    big.write_text("#" * (2 << 20))
+    with pytest.raises(ProblemError, match=r"wind-case file '.*big\.toml' is larger than the 1"):
+        load_wind_cases(big)

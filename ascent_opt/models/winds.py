@@ -25,7 +25,6 @@ References
 import csv
 import math
 import os
-import tomllib
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from ..validation import (
     one_of,
     plain_numbers,
     positive,
+    read_toml,
     show,
     table_rows,
     text,
@@ -336,12 +336,7 @@ def load_wind_cases(path: str | os.PathLike) -> tuple:
     `MeasuredWind`; any error raises ProblemError naming the file, the case and the field.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except OSError as e:
-        raise ProblemError(f"{path}: cannot read the wind cases ({e.strerror})") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ProblemError(f"{path}: not valid TOML: {e}") from None
+    data = read_toml(path, "wind-case")
     unknown = [k for k in data if k != "case"]
     if unknown:
         raise ProblemError(f"{path}: unknown key {show(unknown[0])}; give [[case]] tables only")
