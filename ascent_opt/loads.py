@@ -337,19 +337,10 @@ def _gust_response(problem, loop, cases):
             "gust_alpha": gust_alpha}
 
 
-def _pitch(problem, flight):
-    """The pitch attitude above the local horizontal (rad) along a flight."""
-    if model_class(problem.model).planar:
-        return np.asarray(flight["flight_path_angle"]) + np.asarray(flight["angle_of_attack"])
-    u = np.vstack([flight["ux"], flight["uy"], flight["uz"]])
-    r = np.vstack([flight["rx"], flight["ry"], flight["rz"]])
-    return np.arcsin(np.clip(np.sum(u * r, axis=0) / np.linalg.norm(r, axis=0), -1, 1))
-
-
-def _pitch_program(problem, nom):
+def _pitch_program(nom):
     """Item 5: the largest asin(I theta'' / (T l)) along the nominal (deg); theta'' by
     central differences over 1 s on a 0.1 s grid, phase by phase (kicks excluded)."""
-    theta, s, fl = _pitch(problem, nom.flight), nom.series, nom.flight
+    theta, s, fl = np.asarray(nom.flight["pitch"]), nom.series, nom.flight
     worst = 0.0
     for i in range(len(fl.phase_names)):
         idx = np.flatnonzero(fl.phase == i)
@@ -386,6 +377,6 @@ def _budget(problem, nom, steady, gust, winds):
         gusts=math.degrees(float(np.max(np.abs(gust["delta"])))),
         thrust_misalignment=af.thrust_misalignment,
         thrust_and_weights=dispersions,
-        pitch_program=_pitch_program(problem, nom),
+        pitch_program=_pitch_program(nom),
         steady_percentile=max(percentiles) if percentiles else 0.0,
     )

@@ -124,7 +124,7 @@ class _Flight:
         if name == "pitch":
             if not _planar(self.kind):
                 return None
-            return tr.time, tr["flight_path_angle"] + tr["alpha"]
+            return tr.time, tr["pitch"]
         if name == "speed":
             return tr.time, tr["speed"] if "speed" in tr.series else tr["V"]
         if name not in tr.series:
@@ -205,7 +205,7 @@ def _phase_text(name, previous=""):
 
 def _planar(kind):
     """Whether a ``kind`` of model flies in a vertical plane, where alpha is signed and the
-    pitch attitude is gamma + alpha."""
+    pitch attitude (the model's ``pitch`` output) is drawn."""
     return _model_class(kind).planar
 
 
@@ -219,7 +219,7 @@ def _phase_series(ph, name, kind):
     if name == "pitch":
         if not _planar(kind):
             return None
-        return ph.point_time, ph.outputs["flight_path_angle"] + ph.outputs["alpha"]
+        return ph.point_time, ph.outputs["pitch"]
     if name == "speed":
         name = "speed" if "speed" in ph.outputs else "air_speed"
     for t, src in ((ph.point_time, ph.outputs), (ph.point_time, ph.point_states),
@@ -357,7 +357,7 @@ def dashboard(*items, labels=None, limits=None, losses=False, title=None, figsiz
         An empty figure to draw into (default: a new one).
 
     Panels: altitude vs downrange distance; speed; flight-path angle gamma and pitch
-    attitude theta = gamma + alpha; angle of attack; dynamic pressure q with q_max;
+    attitude theta (the thrust axis); angle of attack; dynamic pressure q with q_max;
     load factor (total, and axial when limited) with its limits; mass; throttle. The
     time panels mark events and phase starts with dotted lines.
 

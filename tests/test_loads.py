@@ -235,3 +235,31 @@ def test_a_gimbal_limit_needs_airframe_data_and_an_angle():
         Limits(max_gimbal_angle=120.0)
     with pytest.raises(ProblemError, match=r"airframe.gimbal_range = 95 deg: must lie in"):
         dc.replace(AIRFRAME, gimbal_range=95.0)
+
+
+@pytest.mark.parametrize("name", ["two_stage", "delta3"])
+def test_the_pitch_program_item_is_the_attitude_the_guidance_flies_in_wind(name):
+    """Item 5 reads the model's ``pitch`` output (the thrust axis above the horizontal), the
+    attitude the program flies. On the flat model the gravity turn holds the thrust on the
+    inertial velocity, so a head wind changes the angle of attack, not the program, and
+    the item stays what the calm flight gives (it was 4.90 deg instead of 0.011 on
+    two_stage while the pitch was taken as gamma plus the aerodynamic angle of attack).
+    From the pad a flight rises vertically first in a surface wind too."""
+    p = load_problem(name)
+    windy = p.replace(atmosphere=dc.replace(
+        p.atmosphere, wind=DesignWind(direction="head", gust_amplitude=0.0).rows(p.site.azimuth)))
+    flight = simulate(windy)
+    assert flight.success and flight.phase_names[0] == "vertical_rise"  # from the pad, in wind
+    if p.model == "flat":
+        np.testing.assert_array_equal(flight["pitch"],
+                                      flight["flight_path_angle"] + flight["alpha"])
+        assert np.max(np.abs(flight["pitch"] - flight["flight_path_angle"]
+                             - flight["angle_of_attack"])) > math.radians(1.0)
+        calm = wind_loads(p).budget.pitch_program  # alpha = 0 to the inertial velocity:
+        assert wind_loads(windy).budget.pitch_program == pytest.approx(calm, abs=0.05)
+    else:  # the round gravity turn thrusts along the air flow: the wind turns the attitude
+        u = np.vstack([flight["ux"], flight["uy"], flight["uz"]])
+        r = np.vstack([flight["rx"], flight["ry"], flight["rz"]])
+        np.testing.assert_allclose(
+            flight["pitch"], np.arcsin(np.sum(u * r, axis=0) / np.linalg.norm(r, axis=0)),
+            atol=1e-6)  # arcsin itself loses digits next to 90 deg

@@ -57,6 +57,7 @@ COMMON_OUTPUTS = table(
     ("altitude", "m", "altitude"),
     ("air_speed", "m/s", "air-relative speed"),
     ("flight_path_angle", "rad", "flight-path angle"),
+    ("pitch", "rad", "thrust-axis angle above the local horizontal"),
     ("alpha", "rad", "angle of attack"),
     ("angle_of_attack", "rad", "angle between thrust axis and air flow"),
     ("density", "kg/m^3", "air density"),
@@ -809,6 +810,7 @@ def flat_model(earth=None, atmosphere=None, drag_coefficient=0.0, gravity_model=
         "altitude": h,
         "air_speed": V_air,
         "flight_path_angle": gam,
+        "pitch": gam + alpha,
         "alpha": alpha,
         "angle_of_attack": alpha + ca.atan2(s, c),
         "density": rho,
@@ -877,6 +879,7 @@ def cartesian_model(earth=None, atmosphere=None, drag_coefficient=0.0,
         "altitude": h,
         "air_speed": V_air,
         "flight_path_angle": ca.atan2(vy, vx + 1e-12),
+        "pitch": theta,
         "alpha": alpha,
         "angle_of_attack": alpha,
         "density": rho,
@@ -959,11 +962,13 @@ def round_model(earth=None, atmosphere=None, drag_coefficient=0.0, azimuth=90.0)
     e_v = v_vec / speed
     v_up = ca.dot(v_rel, up)
     v_horizontal = safe_norm(v_rel - v_up * up, SPEED_EPS)
+    u_up = ca.dot(u_dir, up)  # thrust direction up
     w = m * earth.g0
     out = {
         "altitude": h,
         "air_speed": v_air,
         "flight_path_angle": ca.atan2(v_up, v_horizontal),
+        "pitch": ca.atan2(u_up, safe_norm(u_dir - u_up * up, 1e-12)),
         "alpha": ca.atan2(sin_a, cos_a),
         "angle_of_attack": ca.atan2(sin_a, cos_a),
         "density": rho,

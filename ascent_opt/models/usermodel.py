@@ -369,6 +369,7 @@ def _derived(d, given, env, s, xdot):
     speed = ca.sqrt(vx**2 + vy**2 + SPEED_EPS**2)
     evx, evy = vx / speed, vy / speed  # the speed budget's direction (0 at rest)
     o.setdefault("flight_path_angle", ca.atan2(vy, vx + 1e-12))
+    o.setdefault("pitch", ca.atan2(dy, dx))
     o.setdefault("ideal_rate", thrust / m)
     o.setdefault("gravity_loss_rate", g * evy)
     o.setdefault("drag_loss_rate", -(ax * evx + ay * evy) / m)

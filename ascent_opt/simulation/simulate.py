@@ -497,9 +497,14 @@ def _first_stage_turn(fl, g, stops, t_out):
     """Vertical rise and pitch program of stage 1 (:func:`segment` requests, as
     :func:`fly_stages`); returns a stop name or None."""
     problem = fl.problem
-    if g.program == "vertical" or _flight_path_angle(problem, fl.x) < 89.999:
+    model = model_for(problem)
+    # a flight from the pad rises vertically first, whatever the wind makes of its
+    # air-relative flight-path angle there (0 deg in a surface wind); one that starts
+    # flying does if it starts vertical
+    upright = model.starts_at_rest(problem) or model.flight_path_angle_deg(fl.x) >= 89.999
+    if g.program == "vertical" or not upright:
         return None
-    kind = model_for(problem).rise_law
+    kind = model.rise_law
     if g.program == "pitch_table":
         rise_end = min(g.pitch_table[0][0], t_out)
         ended = yield segment("vertical_rise", 0, kind, g.throttle, rise_end, True, stops)
@@ -529,10 +534,6 @@ def _rise_time_estimate(problem, x, g):
     speed = model_for(problem).air_speed(x)
     need = max(g.pitchover_speed - speed, 1e-3)
     return 3.0 * need / max(acc, 1e-2 * problem.earth.g0)
-
-
-def _flight_path_angle(problem, x):
-    return model_for(problem).flight_path_angle_deg(x)
 
 
 def trajectory_of(fl, success, message, check=True):
