@@ -448,3 +448,17 @@ def test_fairing_is_jettisoned_at_its_staging():
     assert tr["m"][k + 1] == pytest.approx(v.mass_at_ignition(1), abs=1e-6)
     with pytest.raises(ProblemError, match="vehicle.fairing_stage = 1: the fairing is dropped"):
         dataclasses.replace(p.vehicle, fairing_mass=500.0, fairing_stage=1)
+
+
+def test_a_given_guidance_is_flown_as_the_problems_own():
+    """``simulate(problem, guidance)`` flies ``guidance`` throughout (its pitch table too),
+    as the problem with that guidance would be flown."""
+    from ascent_opt.problem import load_problem
+
+    base = load_problem("two_stage")
+    steep = Guidance(program="pitch_table", pitch_table=((8.0, 90.0), (30.0, 80.0), (90.0, 60.0)))
+    low = Guidance(program="pitch_table", pitch_table=((8.0, 90.0), (30.0, 50.0), (90.0, 10.0)))
+    for p in (base, base.replace(guidance=steep)):
+        given, own = simulate(p, low), simulate(p.replace(guidance=low))
+        np.testing.assert_array_equal(given["altitude"], own["altitude"])
+        assert given.message == own.message

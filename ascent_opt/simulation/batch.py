@@ -65,15 +65,16 @@ from ..problem import Problem
 from ..validation import ProblemError, show
 from .losses import LOSS_SERIES
 from .simulate import (
-    N_GRID,
-    TOL,
-    _Stop,
+    MASS_RISE_TOL,
     fly_stages,
+    grid_and_step,
     integrators,
     liftoff_thrust_to_weight,
+    outcome,
     segment_end,
     segment_steps,
     simulate,
+    terminal_stops,
 )
 from .trajectory import Event
 
@@ -377,12 +378,7 @@ def _functions(model, kind, table, jit):
     tau, z, par = ca.MX.sym("t"), ca.MX.sym("z", ins[1].numel()), ca.MX.sym("p", ins[3].numel())
     ode, quad = rhs(tau, z, par)
     mx = {"t": tau, "x": z, "p": par, "ode": ode, "quad": quad}
-    o = {"abstol": TOL, "reltol": TOL, "max_num_steps": 200000,
-         "linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional",
-         "quad_err_con": True, "disable_internal_warnings": True, "show_eval_warnings": False}
-    grid = ca.integrator("grid", "cvodes", mx, 0.0, np.linspace(0, 1, N_GRID), o)
-    step = ca.integrator("step", "cvodes", mx, 0.0, 1.0, o)
-    return _Functions(grid, step, outputs, names)
+    return _Functions(*grid_and_step(mx), outputs, names)
 
 
 # ---------------------------------------------------------------- one flight, as asked
@@ -423,10 +419,7 @@ def _fly(ctx, keep):
     fl = _Flight(ctx, 0.0, x0, np.zeros(len(LOSS_SERIES)), [], keep,
                  {"dynamic_pressure": (-np.inf, 0.0), "load_factor": (-np.inf, 0.0)}, {}, [],
                  float(x0[ctx.model.index("m")]), pieces=[])
-    stops = [_Stop("ground_impact", "altitude", 0.0, -1)]
-    if problem.stop_altitude is not None:
-        stops.insert(0, _Stop("stop_altitude", "altitude", problem.stop_altitude, 1))
-    stops = tuple(stops)
+    stops = terminal_stops(problem)
     try:
         tw = liftoff_thrust_to_weight(problem, g.throttle)
         if tw is not None and not tw >= 1.0:
@@ -436,9 +429,9 @@ def _fly(ctx, keep):
             raise _Alone
     except _Alone:
         return None
-    if fl.m_rise > 1e-6 * x0[ctx.model.index("m")]:
+    if fl.m_rise > MASS_RISE_TOL * x0[ctx.model.index("m")]:
         return None  # impossible: simulate names it
-    success, message = _outcome(fl, ended)
+    success, message = outcome(problem, ended, fl.t, fl.last["altitude"])
     return fl, success, message
 
 
@@ -461,8 +454,6 @@ def _segment(fl, name, stage, kind, w, duration, vertical=False, stops=(), table
     :func:`~ascent_opt.simulation.simulate.segment_steps`, its integrations and output
     evaluations asked of the driver; returns the stop's name."""
     ctx = fl.ctx
-    if kind == "pitch_table":  # as Flight.segment: the guidance's table
-        table = ctx.problem.guidance.pitch_table
     fns = ctx.functions(stage, kind, table)
     p = ctx.params(stage, vertical)
     scale = ctx.scale
@@ -521,19 +512,6 @@ def _record(fl, phase, ts, xs, out, losses, output_names):
         piece.update({n: out[i] for i, n in enumerate(output_names)})
         piece.update({n: losses[i] for i, n in enumerate(LOSS_SERIES)})
         fl.pieces.append(piece)
-
-
-def _outcome(fl, ended):
-    stop = fl.ctx.problem.stop_altitude
-    if ended == "ground_impact":
-        return False, f"ground impact at t = {fl.t:.1f} s"
-    if ended == "stop_altitude":
-        return True, "reached stop altitude"
-    if stop is not None:
-        h = fl.last["altitude"]
-        return False, (f"burn-out at t = {fl.t:.1f} s at h = {h / 1e3:.1f} km, below "
-                       f"stop_altitude = {stop / 1e3:.1f} km")
-    return True, "burn-out"
 
 
 # ---------------------------------------------------------------- the driver

@@ -40,6 +40,7 @@ from .trajectory import Event, Trajectory
 N_GRID = 201  # output points per segment
 CONTROL_SAMPLES = 4  # samples per control-node interval when re-flying optimal controls
 TOL = 1e-9  # CVODES relative and absolute tolerance (states scaled to order one)
+MASS_RISE_TOL = 1e-6  # a mass rise between samples above this fraction of m0: impossible
 
 
 # ---------------------------------------------------------------- problem -> model data
@@ -92,14 +93,7 @@ def integrators(model, kind, table=()):
         "ode": dt * res["xdot"] / s,
         "quad": dt * ca.vertcat(*[res[n] for n in dynamics.LOSS_RATES]),
     }
-    # A failing integration raises a RuntimeError naming the CVODES flag; without the last
-    # two options it first prints every CVODES warning and every Inf/NaN right-hand side
-    # (142 710 stderr lines for a vehicle with no thrust), now none.
-    opts = {"abstol": TOL, "reltol": TOL, "max_num_steps": 200000,
-            "linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional",
-            "quad_err_con": True, "disable_internal_warnings": True, "show_eval_warnings": False}
-    grid = ca.integrator("grid", "cvodes", dae, 0.0, np.linspace(0, 1, N_GRID), opts)
-    step = ca.integrator("step", "cvodes", dae, 0.0, 1.0, opts)
+    grid, step = grid_and_step(dae)
     ts, xs = ca.SX.sym("t"), ca.SX.sym("x", nx)
     u = _law(model, kind, ts, xs, w, table)
     out = model.f(t=ts, x=xs, u=u, p=p)
@@ -107,6 +101,22 @@ def integrators(model, kind, table=()):
     stacked = ca.vertcat(*[out[n] for n in out_names])
     evaluate = ca.Function("evaluate", [ts, xs, w, p], [u, stacked])
     return _Integrators(grid, step, evaluate, out_names)
+
+
+#: CVODES settings of every flight. A failing integration raises a RuntimeError naming
+#: the CVODES flag; without the last two options it first prints every CVODES warning and
+#: every Inf/NaN right-hand side (142 710 stderr lines for a vehicle with no thrust).
+CVODES_OPTIONS = {"abstol": TOL, "reltol": TOL, "max_num_steps": 200000,
+                  "linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional",
+                  "quad_err_con": True, "disable_internal_warnings": True,
+                  "show_eval_warnings": False}
+
+
+def grid_and_step(dae):
+    """The two CVODES integrators of ``dae`` (normalized time tau in [0, 1]) that fly a
+    segment: ``grid``, output at N_GRID points, and ``step``, the end point only."""
+    return (ca.integrator("grid", "cvodes", dae, 0.0, np.linspace(0, 1, N_GRID), CVODES_OPTIONS),
+            ca.integrator("step", "cvodes", dae, 0.0, 1.0, CVODES_OPTIONS))
 
 
 # ---------------------------------------------------------------- flying
@@ -173,8 +183,6 @@ class Flight:
         """
         problem = self.problem
         model = model_for(problem, stage)
-        if kind == "pitch_table":
-            table = problem.guidance.pitch_table
         integ = integrators(model, kind, table)
         p = stage_parameters(problem, stage, vertical)
         scale = state_scale(problem)
@@ -385,12 +393,11 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
           negative (the flight stops before it rather than run time backwards);
         - ``time_reversal``, ``mass_rise``: the flight is impossible (a guard).
     """
-    g = guidance or problem.guidance
+    if guidance is not None:  # the flight is the problem's with this guidance, throughout
+        problem = problem.replace(guidance=guidance)
+    g = problem.guidance
     fl = Flight(problem, 0.0, initial_state(problem))
-    stops = [_Stop("ground_impact", "altitude", 0.0, -1)]
-    if problem.stop_altitude is not None:
-        stops.insert(0, _Stop("stop_altitude", "altitude", problem.stop_altitude, 1))
-    stops = tuple(stops)
+    stops = terminal_stops(problem)
     pad = ("vertical" if g.program == "vertical" else model_for(problem).rise_law, g.throttle)
     try:
         tw = liftoff_thrust_to_weight(problem, g.throttle)
@@ -405,7 +412,15 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
                 "time_not_advancing"))
     except SimulationError as failure:
         return trajectory_of(fl, False, failure.message, check=False)
-    return trajectory_of(fl, *_outcome(fl, ended))
+    return trajectory_of(fl, *outcome(problem, ended, fl.t, fl.chunks[-1][1]["altitude"][-1]))
+
+
+def terminal_stops(problem):
+    """The stops that end a flight: the stop altitude (when set), then ground impact."""
+    stops = (_Stop("ground_impact", "altitude", 0.0, -1),)
+    if problem.stop_altitude is not None:
+        stops = (_Stop("stop_altitude", "altitude", problem.stop_altitude, 1),) + stops
+    return stops
 
 
 def segment(*args, **kwargs):
@@ -457,17 +472,17 @@ def fly_stages(fl, g, stops):
     return ended
 
 
-def _outcome(fl, ended):
-    """``(success, message)`` of a simulated flight ended by stop ``ended`` (None: burn-out)."""
-    stop = fl.problem.stop_altitude
+def outcome(problem, ended, t, altitude):
+    """``(success, message)`` of a flight of ``problem`` ended at time ``t`` (s) and
+    ``altitude`` (m) by stop ``ended`` (None: burn-out)."""
+    stop = problem.stop_altitude
     if ended == "ground_impact":
-        return False, f"ground impact at t = {fl.t:.1f} s"
+        return False, f"ground impact at t = {t:.1f} s"
     if ended == "stop_altitude":
         return True, "reached stop altitude"
     if stop is not None:
-        h = float(fl.chunks[-1][1]["altitude"][-1])
-        return False, (f"burn-out at t = {fl.t:.1f} s at h = {h / 1e3:.1f} km, below "
-                       f"stop_altitude = {stop / 1e3:.1f} km")
+        return False, (f"burn-out at t = {t:.1f} s at h = {float(altitude) / 1e3:.1f} km, "
+                       f"below stop_altitude = {stop / 1e3:.1f} km")
     return True, "burn-out"
 
 
@@ -511,7 +526,7 @@ def _first_stage_turn(fl, g, stops, t_out):
         if ended is None and t_out > fl.t:
             end = min(g.pitch_table[-1][0], t_out)
             ended = yield segment("pitch_program", 0, "pitch_table", g.throttle, end - fl.t,
-                                  stops=stops)
+                                  stops=stops, table=g.pitch_table)
         return ended
     rise = stops + (_Stop("pitchover", "air_speed", g.pitchover_speed, 1),)
     ended = yield segment("vertical_rise", 0, kind, g.throttle, t_out - fl.t, True, rise,
@@ -579,7 +594,7 @@ def _impossible(ts, m):
         return ("time_not_advancing", float(ts[-1]),
                 f"time does not advance: no phase has a positive duration (the flight ends at "
                 f"t = {ts[-1]:.1f} s)")
-    rise = np.flatnonzero(np.diff(m) > 1e-6 * m[0])
+    rise = np.flatnonzero(np.diff(m) > MASS_RISE_TOL * m[0])
     if rise.size:
         k = int(rise[0])
         return ("mass_rise", float(ts[k]),
