@@ -29,8 +29,9 @@ Exit status: 0 only on a verified result (a flight that ended as planned; a solv
 independent re-flight meets every path limit and target, see :mod:`ascent_opt.nlp.verify`),
 1 when it is not (a flight that hit the ground; a solve that is *inaccurate* or *failed*;
 for ``compare``: any candidate; for ``loads``: a vehicle the gimbal cannot fly through
-the winds, or an optimum that is not verified; the JSON is still printed with
-``"success": false``, the ``outcome`` and the reasons, and the table marks the column),
+the winds or an optimum that is not verified; the JSON is still printed with
+``"success": false``, the ``outcome`` and the reasons, and the table marks the column;
+a ``loads`` nominal flight that fails gives one line on stderr instead of a report),
 2 on bad input (an invalid
 or missing problem, a file that cannot be written, or a usage error), 130 when
 interrupted (Ctrl-C: the solve stops at once, one line on stderr, no result file). Bad
@@ -533,29 +534,29 @@ def comparison_csv(result):
 
 
 def _cmd_loads(args) -> int:
-    from .loads import wind_loads
+    from .loads import require_airframe, wind_loads
     from .models.winds import load_wind_cases
     from .simulation.simulate import simulate
 
     problem, source = _load(args.problem)
     _check_outputs(args, source)
-    if not any(s.airframe is not None for s in problem.vehicle.stages):
-        raise _BadInput(f"problem {problem.name!r} has no airframe data: give the stages that "
-                        "fly in the air a [vehicle.stages.airframe] table")
+    require_airframe(problem)  # before a solve
     winds = None if args.winds is None else load_wind_cases(args.winds)
     if args.simulate:
         nominal, origin, verified = simulate(problem), "guidance program", True
-        if not nominal.success:
-            raise _BadInput(f"the guidance program's flight fails ({nominal.message}); fix "
-                            "the problem's [guidance] or drop --simulate")
+        if not nominal.success:  # a flight that fails: no loads to judge
+            _error(f"the guidance program's flight fails ({nominal.message}); fix the "
+                   "problem's [guidance] or drop --simulate")
+            return EXIT_FAILED
     else:
         from .nlp.optimize import solve
 
         sol = solve(problem, _method(args, problem))
         verified = sol.success
         if sol.resimulation is None or not sol.resimulation.success:
-            raise _BadInput(f"the optimum could not be flown ({sol.outcome}: {sol.status}); "
-                            "try --simulate")
+            _error(f"the optimum could not be flown ({sol.outcome}: {sol.status}); try "
+                   "--simulate")
+            return EXIT_FAILED
         nominal, origin = sol.resimulation, f"optimum ({sol.outcome})"
     report = wind_loads(problem, nominal, winds)
     doc = {"source": str(source), "nominal_from": origin, **report.summary()}

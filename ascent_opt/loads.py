@@ -38,6 +38,7 @@ from .simulation.trajectory import Trajectory
 from .simulation.windcases import fly_attitude_program
 from .stability import AttitudeLoop, Instant, verdict
 from .tvc import TVCBudget
+from .validation import ProblemError
 
 #: Fraction of the flight's max q above which its alpha counts as a load (``alpha_in_air``).
 AIRBORNE = 0.1
@@ -209,6 +210,15 @@ def _complex(z):
     return [[float(np.real(v)), float(np.imag(v))] for v in np.atleast_1d(z)]
 
 
+def require_airframe(problem):
+    """Raise ProblemError unless a stage of ``problem`` has airframe data (loads need it)."""
+    if not any(s.airframe is not None for s in problem.vehicle.stages):
+        raise ProblemError(f"problem {problem.name!r} has no airframe data: give the stages "
+                           "that fly in the air a [vehicle.stages.airframe] table "
+                           "(reference_length, center_of_pressure, cg_full, cg_empty, "
+                           "inertia_full, inertia_empty)")
+
+
 def wind_loads(problem, nominal: Trajectory | None = None, winds=None,
                loop: AttitudeLoop | None = None) -> "LoadsReport":
     """Fly ``nominal``'s attitude program through each wind of ``winds`` and judge it.
@@ -227,11 +237,7 @@ def wind_loads(problem, nominal: Trajectory | None = None, winds=None,
         PD gains of the attitude loop; default: placed at the nominal's max q
         (:meth:`AttitudeLoop.placed`).
     """
-    stages = [k for k, s in enumerate(problem.vehicle.stages) if s.airframe is not None]
-    if not stages:
-        raise ValueError(f"problem {problem.name!r} has no airframe data: give the stages that "
-                         "fly in the air a [vehicle.stages.airframe] table (reference_length, "
-                         "center_of_pressure, cg_full, cg_empty, inertia_full, inertia_empty)")
+    require_airframe(problem)
     nominal = simulate(problem) if nominal is None else nominal
     if not nominal.success:
         raise ValueError(f"the nominal flight failed ({nominal.message}): fly a trajectory "
@@ -256,7 +262,8 @@ def wind_loads(problem, nominal: Trajectory | None = None, winds=None,
     return LoadsReport(problem, nom, cases, steady, stab, loop, loop.poles(at_max_q),
                        loop.poles(at_worst), worst.name, gust, budget,
                        min([problem.limits.max_gimbal_angle]
-                           + [problem.vehicle.stages[k].airframe.gimbal_range for k in stages]))
+                           + [s.airframe.gimbal_range for s in problem.vehicle.stages
+                              if s.airframe is not None]))
 
 
 def _case(problem, nominal, wind):

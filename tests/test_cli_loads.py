@@ -75,3 +75,11 @@ def test_loads_bad_input_is_one_line(capsys, argv, message):
     status, out, err = run(capsys, "loads", *argv, "--simulate")
     assert status == 2 and not out
     assert err.startswith("ascent-opt: error: ") and message in err and err.count("\n") == 1
+
+
+def test_loads_of_a_flight_that_fails_is_a_failure_not_bad_input(capsys):
+    """two_stage_leo's own guidance program hits the ground: exit 1, one line, no report."""
+    status, out, err = run(capsys, "loads", "two_stage_leo", "--simulate")
+    assert status == 1 and not out
+    assert err.startswith("ascent-opt: error: the guidance program's flight fails (ground")
+    assert err.count("\n") == 1
