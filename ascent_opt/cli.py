@@ -51,6 +51,7 @@ import textwrap
 from pathlib import Path
 
 from .models.signals import surface_unit, unit_text
+from .nlp.transcription import METHOD_KINDS
 from .problem import bundled_problems, load_problem, resolve_problem_path
 from .results import SUMMARY_SERIES, dumps, jsonable, surface_units
 from .results import result_document as _result_document
@@ -282,7 +283,7 @@ def _output_arguments(p, what):
 
 
 def _method_arguments(p):
-    p.add_argument("--method", choices=("hs", "hs-midpoint", "lgr", "trapezoidal"),
+    p.add_argument("--method", choices=METHOD_KINDS,
                    default=None,
                    help="Hermite-Simpson (linear controls; hs-midpoint: free midpoint "
                    "controls), Legendre-Gauss-Radau or trapezoidal collocation (default: hs "
@@ -310,19 +311,12 @@ def _ipopt(args):
 
 
 def _method(args, problem):
-    from .nlp.transcription import HermiteSimpson, Radau, Trapezoidal
+    from .nlp.optimize import default_method
+    from .nlp.transcription import transcription
 
     if args.nodes is not None and args.nodes < 1:
         raise _BadInput(f"--nodes {args.nodes}: must be a positive integer")
-    from .nlp.optimize import default_method
-
-    kind = args.method or default_method(problem).name
-    if kind in ("hs", "hs-midpoint"):
-        method = HermiteSimpson(args.nodes or 100, midpoint_controls=kind == "hs-midpoint")
-    elif kind == "trapezoidal":
-        method = Trapezoidal(args.nodes or 400)
-    else:
-        method = Radau(args.nodes or 8, 4)
+    method = transcription(args.method or default_method(problem).name, args.nodes)
     _check_memory(args, problem, method)
     return method
 

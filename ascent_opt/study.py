@@ -944,9 +944,6 @@ STUDY_KEYS = ("name", "description", "problem", "task", "design", "n", "seed", "
               "vary")
 _DIST_KEYS = {"uniform": (Uniform, ("lo", "hi")), "normal": (Normal, ("mean", "sd")),
               "truncated_normal": (TruncatedNormal, ("mean", "sd", "lo", "hi"))}
-_METHOD_KINDS = ("hs", "hs-midpoint", "lgr", "trapezoidal")
-
-
 def bundled_studies():
     """Names of the study files shipped in ``studies/``."""
     return sorted(p.stem for p in STUDIES_DIR.glob("*.toml"))
@@ -971,7 +968,8 @@ def load_study(name_or_path):
         task = "solve"               # or "simulate"
         design = "grid"              # or "lhs", "montecarlo" (with n = ...)
         seed = 0
-        method = {kind = "hs", nodes = 40}   # hs, hs-midpoint, lgr, trapezoidal
+        method = {kind = "hs", nodes = 40}   # hs, hs-midpoint, lgr, trapezoidal (default:
+                                             # the problem's, as solve's)
 
         [vary]
         "limits.max_dynamic_pressure" = [30000, 40000, 50000]
@@ -1006,7 +1004,7 @@ def load_study(name_or_path):
     design = data.get("design", "grid")
     if design not in DESIGNS:
         raise bad("design", f"{show(design)}: must be one of {', '.join(DESIGNS)}")
-    method = _study_method(data.get("method"), bad) if task == "solve" else None
+    method = _study_method(data.get("method"), bad, problem) if task == "solve" else None
     if data.get("method") is not None and task != "solve":
         raise bad("method", "only a task = 'solve' study has a method")
     vary = data["vary"]
@@ -1055,8 +1053,9 @@ def _distribution(spec):
     return cls(**{k: spec[k] for k in keys})
 
 
-def _study_method(spec, bad):
-    from .nlp.transcription import HermiteSimpson, Radau, Trapezoidal
+def _study_method(spec, bad, problem):
+    from .nlp.optimize import default_method
+    from .nlp.transcription import METHOD_KINDS, transcription
 
     if spec is None:
         return None
@@ -1065,18 +1064,14 @@ def _study_method(spec, bad):
     extra = [k for k in spec if k not in ("kind", "nodes", "degree")]
     if extra:
         raise bad(f"method.{extra[0]}", "unknown key; allowed keys: kind, nodes, degree")
-    kind = spec.get("kind", "hs")
-    if kind not in _METHOD_KINDS:
-        raise bad("method.kind", f"{show(kind)}: must be one of {', '.join(_METHOD_KINDS)}")
+    kind = spec.get("kind", default_method(problem).name)  # as the command line's --method
+    if kind not in METHOD_KINDS:
+        raise bad("method.kind", f"{show(kind)}: must be one of {', '.join(METHOD_KINDS)}")
     nodes = spec.get("nodes")
     if nodes is not None and (isinstance(nodes, bool) or not isinstance(nodes, int)
                               or nodes < 1):
         raise bad("method.nodes", f"{show(nodes)}: must be a positive integer")
     try:
-        if kind in ("hs", "hs-midpoint"):
-            return HermiteSimpson(nodes or 100, midpoint_controls=kind == "hs-midpoint")
-        if kind == "trapezoidal":
-            return Trapezoidal(nodes or 400)
-        return Radau(nodes or 8, spec.get("degree", 4))
+        return transcription(kind, nodes, spec.get("degree", 4))
     except ProblemError as e:
         raise bad("method", str(e)) from None

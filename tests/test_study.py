@@ -453,3 +453,15 @@ def test_study_and_wind_files_are_read_as_carefully_as_problem_files(tmp_path):
     big.write_text("#" * (2 << 20))
     with pytest.raises(ProblemError, match=r"wind-case file '.*big\.toml' is larger than the 1"):
         load_wind_cases(big)
+
+
+def test_a_study_method_without_a_kind_is_the_problems_default_as_on_the_command_line(
+        tmp_path):
+    from ascent_opt.nlp.transcription import HermiteSimpson, Radau
+
+    for problem, kind in (("delta3", Radau), ("ascent200", HermiteSimpson)):
+        path = tmp_path / f"{problem}.toml"
+        path.write_text(f'problem = "{problem}"\nmethod = {{nodes = 6}}\n'
+                        '[vary]\n"limits.max_dynamic_pressure" = [40e3, 50e3]\n')
+        method = load_study(path)["method"]
+        assert type(method) is kind and method.count == 6

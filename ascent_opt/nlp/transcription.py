@@ -399,3 +399,20 @@ def _interpolate_linear(nodes, U, tau):
     U = np.atleast_2d(np.asarray(U, dtype=float))
     tau = np.atleast_1d(np.asarray(tau, dtype=float))
     return np.array([np.interp(tau, nodes, u) for u in U])
+
+
+#: Names of the transcriptions (command line ``--method``, a study file's ``method.kind``).
+METHOD_KINDS = ("hs", "hs-midpoint", "lgr", "trapezoidal")
+
+
+def transcription(kind, nodes=None, degree=4):
+    """The transcription called ``kind`` (:data:`METHOD_KINDS`) on ``nodes`` intervals
+    (Hermite-Simpson 100, trapezoidal 400 by default) or Radau segments of ``degree``
+    (8 by default); ``hs-midpoint``: Hermite-Simpson with free midpoint controls."""
+    if kind not in METHOD_KINDS:
+        raise ProblemError(f"method {show(kind)}: must be one of {', '.join(METHOD_KINDS)}")
+    if kind in ("hs", "hs-midpoint"):
+        return HermiteSimpson(nodes or 100, midpoint_controls=kind == "hs-midpoint")
+    if kind == "trapezoidal":
+        return Trapezoidal(nodes or 400)
+    return Radau(nodes or 8, degree)
