@@ -50,10 +50,11 @@ import sys
 import textwrap
 from pathlib import Path
 
+from . import __version__
 from .models.signals import surface_unit, unit_text
 from .nlp.transcription import METHOD_KINDS
 from .problem import bundled_problems, load_problem, resolve_problem_path
-from .results import SUMMARY_SERIES, dumps, jsonable, surface_units
+from .results import dumps
 from .results import result_document as _result_document
 from .validation import ProblemError
 
@@ -70,13 +71,6 @@ EXIT_BROKEN_PIPE = 141  # as if killed by SIGPIPE, like other command-line tools
 #: node and state or control (CasADi's graph, the Hessian and IPOPT's factorization;
 #: measured: 0.46 GB for two_stage on Trapezoidal(6000), 1.3 GB by this estimate).
 BYTES_PER_NODE_VARIABLE = 3_000
-
-#: Surface units of the summary entries of the ``simulate`` / ``solve --json`` documents
-#: (a dimensional problem's; each document carries its own ``units``), derived from the
-#: one units table, :func:`ascent_opt.results.surface_units`.
-SUMMARY_UNITS = {k: u for k, u in surface_units().items()
-                 if k in SUMMARY_SERIES or k == "pitchover_angle"}
-
 
 class _BadInput(Exception):
     """Bad input found by the CLI itself (reported like a ProblemError)."""
@@ -125,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Launch-vehicle ascent simulation and optimization.",
         epilog="PROBLEM is a .toml file or a bundled problem name (see 'ascent-opt list').",
     )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     p = sub.add_parser(
@@ -744,20 +738,6 @@ def _error(message) -> int:
     """Print ``ascent-opt: error: <message>`` as one line on stderr; return the bad-input status."""
     print(f"{PROG}: error: {' '.join(str(message).split())}", file=sys.stderr)
     return EXIT_BAD_INPUT
-
-
-def _version():
-    try:
-        from importlib.metadata import version
-
-        return version("ascent-opt")
-    except Exception:  # not installed (running from a source tree)
-        return "unknown"
-
-
-def _jsonable(obj):
-    """:func:`ascent_opt.results.jsonable`: plain JSON data, non-finite floats as None."""
-    return jsonable(obj)
 
 
 def _dumps(doc):

@@ -336,13 +336,6 @@ def _kinds(annotation):
     return {annotation}
 
 
-def _default(f):
-    """The dataclass default of a field, or MISSING (none, or a whole section)."""
-    if f.default is not dataclasses.MISSING:
-        return f.default
-    return dataclasses.MISSING
-
-
 def _json_value(value):
     if isinstance(value, float) and not math.isfinite(value):
         return str(value)
@@ -509,7 +502,7 @@ def field_info(cls):
             default = None
         else:
             schema, type_text = _field_schema(cls, f, checks.get(name, []), hand)
-            default = _default(f)
+            default = f.default  # MISSING: none, or a whole section
         info[name] = {"description": doc, "unit": unit, "default": default,
                       "loader_default": _LOADER_DEFAULTS.get((cls, name)),
                       "type": type_text, "schema": schema,
@@ -538,11 +531,7 @@ def _default_text(item, markdown=False):
         return "none (free)" if not markdown else "none"
     if isinstance(d, str):
         return json.dumps(d)
-    return json.dumps(_json_value(d)).replace('"', "") if not isinstance(d, str) else d
-
-
-def _classes():
-    return [cls for _, cls, _ in SECTIONS]
+    return json.dumps(_json_value(d)).replace('"', "")
 
 
 def problem_schema():
@@ -566,8 +555,6 @@ def problem_schema():
             if c is cls and twin in required:
                 required.remove(twin)
                 d["oneOf"] = [{"required": [twin]}, {"required": [alias]}]
-        if cls is Problem:
-            required = [n for n in required]  # vehicle
         if required:
             d["required"] = required
         defs[_section_of(cls)] = d

@@ -86,7 +86,7 @@ SIMULATE_OUTPUTS = (
 )
 #: Columns that are timings, different from run to run (left out when comparing tables).
 TIMING_COLUMNS = ("solve_seconds", "seconds")
-_LOSS_TERMS = ("ideal", "gravity", "drag", "steering", "rotation")
+
 
 # ---------------------------------------------------------------- paths into a problem
 
@@ -348,7 +348,9 @@ def simulate_outputs(trajectory):
 
 
 def _losses(d):
-    out = {f"loss_{k}": float(d[k]) for k in _LOSS_TERMS}
+    from .simulation.losses import LOSS_TERMS
+
+    out = {f"loss_{k}": float(d[k]) for k in LOSS_TERMS}
     out["loss_total"] = float(d["total_loss"])
     return out
 

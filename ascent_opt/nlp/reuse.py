@@ -86,7 +86,6 @@ class Entry:
     options: dict
     warm_solver: ca.Function = None
     finished: list = field(default_factory=list)
-    solves: int = 0
 
     def warm(self):
         if self.warm_solver is None:
@@ -105,7 +104,6 @@ class Reused:
     p: np.ndarray
     build_seconds: float
     solve_seconds: float
-    start: str  # "built" (the structure's first case), "nearest" or "guess"
 
 
 class SolverCache:
@@ -227,20 +225,17 @@ class SolverCache:
               guess=None):
         """Solve ``problem`` on a shared NLP: a :class:`Reused`, or None when it cannot be
         shared (a frozen cache without its structure) or did not converge (solve it
-        afresh). ``guess`` is the case's guess or a callable giving it (only called when
-        the case starts from it)."""
+        afresh). ``guess``: the case's guess (a Trajectory or None)."""
         t0 = time.perf_counter()
         trim = trim_sensitive(problem, objective, targets)
         folded = problem if trim else self.fold(problem)
         key = self.key(folded, method, steering, objective, targets, options, trim)
         entry = self.entries.get(key)
-        start = "built"
         if entry is None:
             if self.frozen:
                 self.misses += 1
                 return None
-            first = guess() if callable(guess) else guess
-            built, plan, _ = build(folded, method, steering, first, objective=objective,
+            built, plan, _ = build(folded, method, steering, guess, objective=objective,
                                    targets=targets, parametric=True)
             entry = Entry(built, plan, _nlpsol(built, options), dict(options))
             self.entries[key] = entry
@@ -253,8 +248,8 @@ class SolverCache:
             self.entries.move_to_end(key)
             built = entry.built
             p = parameter_values(folded, steering, built.parameters)
-            solver, args, start = self._start(entry, p, folded, method, steering, objective,
-                                              targets, guess)
+            solver, args = self._start(entry, p, folded, method, steering, objective,
+                                       targets, guess)
             self.hits += 1
         build_s = time.perf_counter() - t0
         t1 = time.perf_counter()
@@ -265,7 +260,6 @@ class SolverCache:
                          **args)
         solve_s = time.perf_counter() - t1
         stats = solver.stats()
-        entry.solves += 1
         if not (stats.get("success", False) and stats.get("return_status") in (
                 "Solve_Succeeded", "Solved_To_Acceptable_Level")):
             return None
@@ -273,10 +267,11 @@ class SolverCache:
         if not self.frozen:
             entry.finished.append(Finished(p, res["x"], res["lam_g"], res["lam_x"]))
             del entry.finished[:-self.max_finished]
-        return Reused(built, entry.plan, res, stats, p, build_s, solve_s, start)
+        return Reused(built, entry.plan, res, stats, p, build_s, solve_s)
 
     def _start(self, entry, p, folded, method, steering, objective, targets, guess):
-        """``(solver, initial point arguments, kind)`` of a case on a known structure."""
+        """``(solver, initial point arguments)`` of a case on a known structure: the
+        nearest finished case's point (and multipliers), else the case's own guess."""
         built = entry.built
         if self.warm_start == "nearest" and entry.finished:
             ref = np.maximum(np.abs(entry.built.p0), 1e-12)
@@ -284,12 +279,11 @@ class SolverCache:
             near = entry.finished[int(np.argmin(d))]
             if self.multipliers:
                 return entry.warm(), {"x0": near.z, "lam_g0": near.lam_g,
-                                      "lam_x0": near.lam_x}, "nearest"
-            return entry.solver, {"x0": near.z}, "nearest"
-        own_guess = guess() if callable(guess) else guess
-        own, _, _ = build(folded, method, steering, own_guess, objective=objective,
+                                      "lam_x0": near.lam_x}
+            return entry.solver, {"x0": near.z}
+        own, _, _ = build(folded, method, steering, guess, objective=objective,
                           targets=targets, scale=built.scale, parametric=True)
-        return entry.solver, {"x0": own.x0 * own.var_scale / built.var_scale}, "guess"
+        return entry.solver, {"x0": own.x0 * own.var_scale / built.var_scale}
 
 
 def _nlpsol(built, options):

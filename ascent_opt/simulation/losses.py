@@ -14,8 +14,9 @@ rest on the pad.
 
 from dataclasses import asdict, dataclass
 
-#: Budget terms in order, and the names of their cumulative series in a Trajectory (m/s).
-LOSS_TERMS = ("ideal", "gravity", "drag", "steering")
+#: Budget terms in order (m/s; rotation only on the round Earth, else 0).
+LOSS_TERMS = ("ideal", "gravity", "drag", "steering", "rotation")
+#: The cumulative series of the integrated terms in a Trajectory (m/s).
 LOSS_SERIES = ("ideal_dv", "gravity_loss", "drag_loss", "steering_loss")
 
 

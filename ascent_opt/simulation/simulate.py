@@ -43,9 +43,6 @@ TOL = 1e-9  # CVODES relative and absolute tolerance (states scaled to order one
 MASS_RISE_TOL = 1e-6  # a mass rise between samples above this fraction of m0: impossible
 
 
-# ---------------------------------------------------------------- problem -> model data
-
-
 # ---------------------------------------------------------------- steering laws
 
 #: Number of law parameters w (w[0] is the throttle, except for "controls").
@@ -56,12 +53,6 @@ def _law_size(model, kind, table):
     if kind in ("controls", "attitude"):
         return 2 + model.nu * len(table)
     return LAW_SIZES[kind]
-
-
-def _law(model, kind, t, x, w, table):
-    """Controls u(t, x) of a steering law, as an SX expression (the model's
-    :meth:`steering_law`)."""
-    return model.steering_law(kind, t, x, w, table)
 
 
 @dataclass(frozen=True)
@@ -85,7 +76,7 @@ def integrators(model, kind, table=()):
     z, s = ca.SX.sym("z", nx), ca.SX.sym("s", nx)
     p, w = ca.SX.sym("p", npar), ca.SX.sym("w", nw)
     t, x = t0 + tau * dt, s * z
-    res = model.f(t=t, x=x, u=_law(model, kind, t, x, w, table), p=p)
+    res = model.f(t=t, x=x, u=model.steering_law(kind, t, x, w, table), p=p)
     dae = {
         "t": tau,
         "x": z,
@@ -95,7 +86,7 @@ def integrators(model, kind, table=()):
     }
     grid, step = grid_and_step(dae)
     ts, xs = ca.SX.sym("t"), ca.SX.sym("x", nx)
-    u = _law(model, kind, ts, xs, w, table)
+    u = model.steering_law(kind, ts, xs, w, table)
     out = model.f(t=ts, x=xs, u=u, p=p)
     out_names = tuple(n for n in model.f.name_out() if n != "xdot")
     stacked = ca.vertcat(*[out[n] for n in out_names])
