@@ -9,15 +9,15 @@ The centre of gravity and the pitch inertia move linearly with the propellant bu
 import math
 from dataclasses import InitVar, dataclass
 
-from .models.smooth import rounded_table
+from .models.aero import mach_function
 from .validation import (
     ProblemError,
+    angle_or_inf,
     finite,
     in_range,
     non_negative,
     plain_numbers,
     positive,
-    positive_or_inf,
     show,
 )
 
@@ -58,15 +58,6 @@ def _station(name, value):
             f"{name} = {x:g} m: must be positive; stations are measured forward from the base "
             "of the stack (the nozzle exit plane), so a point of the vehicle lies at x > 0")
     return x
-
-
-def mach_function(value):
-    """``f(mach)`` of a number or a ``mach_table``: smooth (rounded corners at most Mach 0.05
-    wide, as the drag tables), held at the end values, for floats, numpy or CasADi."""
-    if isinstance(value, tuple):
-        return rounded_table([r[0] for r in value], [r[1] for r in value], 0.05)
-    x = float(value)
-    return lambda mach: x + 0 * mach
 
 
 @dataclass(frozen=True)
@@ -155,7 +146,7 @@ class Airframe:
                 f"{p}.thrust_dispersion = {dispersion:g}: must lie in [0, 1), the 3-sigma "
                 "thrust shortfall as a fraction of the thrust (0.03 for 3 %)")
         non_negative(f"{p}.cg_offset", self.cg_offset, "m")
-        object.__setattr__(self, "gimbal_range", _angle_or_inf(f"{p}.gimbal_range",
+        object.__setattr__(self, "gimbal_range", angle_or_inf(f"{p}.gimbal_range",
                                                                 self.gimbal_range))
         plain_numbers(self, ("reference_length", "cg_full", "cg_empty", "inertia_full",
                              "inertia_empty", "gimbal_station", "thrust_misalignment",
@@ -189,14 +180,6 @@ class Airframe:
     def gimbal_arm(self, burned):
         """Lever arm (m) of the engine's side force about the centre of gravity, > 0."""
         return self.cg(burned) - self.gimbal_station
-
-
-def _angle_or_inf(name, value):
-    """An angle in (0, 90] deg, or inf (not given)."""
-    x = float(positive_or_inf(name, value, "deg"))
-    if math.isfinite(x) and x > 90.0:
-        raise ProblemError(f"{name} = {x:g} deg: must lie in (0, 90] deg (or inf: not given)")
-    return x
 
 
 def check(where, value):

@@ -28,13 +28,14 @@ class PathLimit:
     needs_airflow: bool = False  # undefined at rest in the air: checked where moving
     output_of: object = None  # SI limit -> the output's measure of it (math.sin for angles
     #                           whose sine is the output), None: the same
+    output_rate: object = None  # d output_of / d SI limit (None: 1)
     si_of: object = None  # the inverse: output -> SI (for amounts in messages)
     limit_unit: str = ""  # unit of the Limits field as problem files give it
 
     def value_rate(self, limits) -> float:
         """d value / d field: the output's measure per unit of the Limits field."""
         v = float(getattr(limits, self.field)) * self.field_unit
-        return self.field_unit * (math.cos(v) if self.output_of is math.sin else 1.0)
+        return self.field_unit * (self.output_rate(v) if self.output_rate is not None else 1.0)
 
     def value(self, limits) -> float:
         """The limit in the output's measure (SI; inf: none)."""
@@ -85,7 +86,8 @@ PATH_LIMITS = (
     # its sine, M_alpha alpha / (T l), smooth and finite where asin would not be
     PathLimit("max_gimbal_angle", "trim_ratio", "trim gimbal angle", "delta_max", "deg",
               math.pi / 180, two_sided=True, steered_only=True, field_unit=math.pi / 180,
-              output_of=math.sin, si_of=lambda r: math.asin(min(abs(r), 1.0)), limit_unit="deg"),
+              output_of=math.sin, output_rate=math.cos,
+              si_of=lambda r: math.asin(min(abs(r), 1.0)), limit_unit="deg"),
 )
 
 

@@ -16,6 +16,7 @@ from .models import dynamics
 from .models.atmosphere import Atmosphere
 from .validation import (
     ProblemError,
+    angle_or_inf,
     finite,
     in_range,
     non_negative,
@@ -133,15 +134,13 @@ class Limits:
 
     def __post_init__(self):
         for name, unit in (("max_dynamic_pressure", "Pa"), ("max_load_factor", ""),
-                           ("max_axial_load_factor", ""), ("max_q_alpha", "Pa deg"),
-                           ("max_gimbal_angle", "deg")):
+                           ("max_axial_load_factor", ""), ("max_q_alpha", "Pa deg")):
             value = positive_or_inf(f"limits.{name}", getattr(self, name), unit)
             object.__setattr__(self, name, float(value))
+        object.__setattr__(self, "max_gimbal_angle",
+                           angle_or_inf("limits.max_gimbal_angle", self.max_gimbal_angle))
         in_range("limits.max_angle_of_attack", self.max_angle_of_attack, 0.0, 180.0, "deg")
         plain_numbers(self, ("max_angle_of_attack",))
-        if math.isfinite(self.max_gimbal_angle) and self.max_gimbal_angle > 90.0:
-            raise ProblemError(f"limits.max_gimbal_angle = {self.max_gimbal_angle:g} deg: must "
-                               "lie in (0, 90] deg (or inf: no limit)")
 
 
 @dataclass(frozen=True)

@@ -156,8 +156,6 @@ _UNITS = {
 #: Bounds and shapes the classes check by hand, not through a named check of
 #: ascent_opt.validation (tests/test_schema.py checks each is enforced).
 _HAND = {
-    (Limits, "max_gimbal_angle"): {"maximum": 90.0},
-    (Airframe, "gimbal_range"): {"maximum": 90.0},
     (Airframe, "thrust_dispersion"): {"minimum": 0.0, "exclusiveMaximum": 1.0},
     (Airframe, "cg_full"): {"exclusiveMinimum": 0.0},
     (Airframe, "cg_empty"): {"exclusiveMinimum": 0.0},
@@ -272,8 +270,8 @@ def _comment_units(cls):
     return units
 
 
-_RECORDED = ("finite", "positive", "non_negative", "in_range", "positive_or_inf", "one_of",
-             "table_rows", "mach_table", "text")
+_RECORDED = ("finite", "positive", "non_negative", "in_range", "positive_or_inf",
+             "angle_or_inf", "one_of", "table_rows", "mach_table", "text")
 _MODULES = (_problem_mod, _vehicle_mod, _airframe_mod, _earth_mod, _atmosphere_mod)
 
 
@@ -363,6 +361,8 @@ def _numeric(checks, hand, integer=False):
                 s["maximum"] = hi
         elif check == "positive_or_inf":
             s["exclusiveMinimum"] = 0.0
+        elif check == "angle_or_inf":  # (0, 90] deg
+            s["exclusiveMinimum"], s["maximum"] = 0.0, 90.0
     s.update({k: v for k, v in hand.items() if k != "columns"})
     if "exclusiveMinimum" in s and "minimum" in s:  # keep the stricter
         s.pop("minimum" if s["minimum"] <= s["exclusiveMinimum"] else "exclusiveMinimum")
@@ -428,7 +428,7 @@ def _field_schema(cls, f, checks, hand):
         integer = kinds == {int}
         s = _numeric(checks, hand, integer)
         text = ("integer" if integer else "number") + _bounds_text(s)
-        if "positive_or_inf" in names:
+        if names & {"positive_or_inf", "angle_or_inf"}:
             s = {"anyOf": [s, *_INF]}
             text += " or inf"
     else:

@@ -152,6 +152,14 @@ def _fmt(x, unit):
     return f"{x:g} {unit}".rstrip()
 
 
+
+def angle_or_inf(field, value):
+    """``value`` as float: an angle in (0, 90] deg, or inf (none); else ProblemError."""
+    x = float(positive_or_inf(field, value, "deg"))
+    if math.isfinite(x) and x > 90.0:
+        raise ProblemError(f"{field} = {x:g} deg: must lie in (0, 90] deg (or inf: none)")
+    return x
+
 #: Largest input file read (bytes): real ones are a few kB; this bounds memory and time.
 MAX_FILE_SIZE = 1 << 20
 

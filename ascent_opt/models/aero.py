@@ -50,10 +50,17 @@ def drag_coefficient_model(drag_coefficient):
     and never outside the table's values (a cubic spline through a sharp transonic
     peak overshoots, even below zero).
     """
-    if np.isscalar(drag_coefficient):
-        cd = float(drag_coefficient)
-        return lambda mach: cd + 0 * mach
-    table = np.asarray(drag_coefficient, dtype=float)
+    return mach_function(drag_coefficient)
+
+
+def mach_function(value):
+    """``f(mach)`` of a number or a ``((mach, value), ...)`` table: smooth (corners rounded
+    at most Mach 0.05 wide), held at the end values, for floats, numpy or CasADi symbols
+    (the drag coefficient, an airframe's centre of pressure and normal-force slope)."""
+    if np.isscalar(value):
+        x = float(value)
+        return lambda mach: x + 0 * mach
+    table = np.asarray(value, dtype=float)
     return rounded_table(table[:, 0], table[:, 1], 0.05)
 
 
