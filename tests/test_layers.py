@@ -35,8 +35,9 @@ def imported(path):
             parts = base + (node.module.split(".") if node.module else [])
             if parts:
                 yield parts[0]
-            else:
-                yield from (a.name for a in node.names)
+            else:  # from . import name: a module, or a name of the package's __init__
+                yield from (a.name if (PKG / a.name).is_dir() or (PKG / f"{a.name}.py").is_file()
+                            else "__init__" for a in node.names)
         elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("ascent_opt."):
             yield node.module.split(".")[1]
 
