@@ -351,13 +351,7 @@ def _cmd_simulate(args) -> int:
                                       "(simulated)"], limits=problem.limits,
                         title=f"{problem.name}: {traj.message}", problem=problem)
         _save_figure(fig, args.plot)
-    if args.json:
-        print(_dumps(doc))
-    else:
-        print(format_summary(doc))
-        for flag, path in (("results", args.out), ("plot", args.plot)):
-            if path is not None:
-                print(f"{flag} written to {path}")
+    _print_report(args, doc, format_summary(doc))
     return EXIT_OK if traj.success else EXIT_FAILED
 
 
@@ -474,13 +468,7 @@ def _cmd_compare(args) -> int:
         fig = dashboard(result, losses=True,
                         title=f"{problem.name}: {problem.objective.replace('_', ' ')}")
         _save_figure(fig, args.plot)
-    if args.json:
-        print(_dumps(doc))
-    else:
-        print(result.table())
-        for flag, path in (("table", args.out), ("plot", args.plot)):
-            if path is not None:
-                print(f"{flag} written to {path}")
+    _print_report(args, doc, result.table(), "table")
     return EXIT_OK if result.success else EXIT_FAILED
 
 
@@ -555,14 +543,8 @@ def _cmd_loads(args) -> int:
 
         _save_figure(loads_dashboard(report, title=f"{problem.name}: {report.verdict}"),
                      args.plot)
-    if args.json:
-        print(_dumps(doc))
-    else:
-        print(f"{problem.name}: attitude program of the {origin}")
-        print(report.table())
-        for flag, path in (("results", args.out), ("plot", args.plot)):
-            if path is not None:
-                print(f"{flag} written to {path}")
+    _print_report(args, doc, f"{problem.name}: attitude program of the {origin}\n"
+                  + report.table())
     return EXIT_OK if report.flyable and verified else EXIT_FAILED
 
 
@@ -644,19 +626,15 @@ def _cmd_sweep(args) -> int:
            "method": None if spec["method"] is None else repr(spec["method"]),
            "inputs": list(result.inputs), "units": "SI (kg, m, s, m/s, Pa; load factors in g0)",
            "summary": result.summary(), "rows": result.rows}
-    if args.json:
-        print(_dumps(doc))
-    else:
-        s = result.summary()
-        print(f"{spec['name']}: {spec['problem'].name}, {spec['task']} "
-              f"{'' if spec['method'] is None else repr(spec['method']) + ' '}"
-              f"over a {spec['design']} of {s['cases']} cases (SI units)")
-        print(result.table())
-        print(f"{s['succeeded']} of {s['cases']} cases succeeded, {s['failed']} failed; "
-              f"{s['ran']} run in {s['seconds']:.2f} s ({s['cases_per_second']:.2f} cases/s)")
-        for flag, path in (("table", args.out), ("plot", args.plot)):
-            if path is not None:
-                print(f"{flag} written to {path}")
+    s = doc["summary"]
+    _print_report(args, doc, "\n".join([
+        f"{spec['name']}: {spec['problem'].name}, {spec['task']} "
+        f"{'' if spec['method'] is None else repr(spec['method']) + ' '}"
+        f"over a {spec['design']} of {s['cases']} cases (SI units)",
+        result.table(),
+        f"{s['succeeded']} of {s['cases']} cases succeeded, {s['failed']} failed; "
+        f"{s['ran']} run in {s['seconds']:.2f} s ({s['cases_per_second']:.2f} cases/s)"]),
+        "table")
     return EXIT_OK if result.success else EXIT_FAILED
 
 
@@ -732,6 +710,18 @@ def _check_outputs(args, source):
             raise _BadInput(f"{name}: the directory {str(parent)!r} is not writable")
         if source is not None and path.exists() and path.resolve() == Path(source).resolve():
             raise _BadInput(f"{name} is the problem file that was read; write elsewhere")
+
+
+def _print_report(args, doc, text, out_name="results"):
+    """``doc`` as JSON with ``--json``, else ``text`` and where ``--out`` and ``--plot``
+    wrote (``out_name``: what ``--out`` holds)."""
+    if args.json:
+        print(_dumps(doc))
+        return
+    print(text)
+    for flag, path in ((out_name, args.out), ("plot", args.plot)):
+        if path is not None:
+            print(f"{flag} written to {path}")
 
 
 def _error(message) -> int:
