@@ -278,20 +278,24 @@ def test_exponential_exponent_capped_below_ground():
 # --- types: float, SX, MX, numpy --------------------------------------------------------------
 @pytest.mark.parametrize("model", ALL_MODELS, ids=lambda model: model.__name__)
 def test_float_and_casadi_agree(model):
-    """Same value from a float, a CasADi SX Function, an MX Function and a numpy array."""
+    """Same value from a float, a CasADi SX Function, an MX Function and a numpy array.
+
+    To 1e-13: the upper-atmosphere fit chains several exp/log calls, and CasADi's and numpy's
+    evaluations of them differ by a few ulp from one CPU and libm to another (1.4e-14 seen).
+    """
     altitudes = np.array([-5e3, 0.0, 11019.0, 47e3, 86e3, 2e5])
     raw = [model(float(h)) for h in altitudes]
     assert all(isinstance(value, float) for value in raw)
     floats = np.array(raw)
-    np.testing.assert_allclose(evaluate_on_grid(model, altitudes), floats, rtol=1e-14)
+    np.testing.assert_allclose(evaluate_on_grid(model, altitudes), floats, rtol=1e-13)
     h_mx = ca.MX.sym("h")
     mx_function = ca.Function("f", [h_mx], [model(h_mx)])
-    np.testing.assert_allclose([float(mx_function(h)) for h in altitudes], floats, rtol=1e-14)
+    np.testing.assert_allclose([float(mx_function(h)) for h in altitudes], floats, rtol=1e-13)
     grid = altitudes.reshape(2, 3)
     array_values = model(grid)
     assert isinstance(array_values, np.ndarray)
     assert array_values.shape == (2, 3)
-    np.testing.assert_allclose(array_values, floats.reshape(2, 3), rtol=1e-14)
+    np.testing.assert_allclose(array_values, floats.reshape(2, 3), rtol=1e-13)
 
 
 @pytest.mark.parametrize("h", [-1e9, -1e6, -1e4, 0.0, 1e5, 1e6, 1e9])
