@@ -11,7 +11,10 @@ a Dask LocalCluster, in one run.
 * on ``--workers`` (default 2) local worker processes (forked on Linux, spawned elsewhere),
   each case's Problem pickled to a worker and its flat output row sent back; the time
   includes starting the workers;
-* on a Dask ``LocalCluster`` of as many one-thread worker processes (``--no-dask``: skip).
+* on a Dask ``LocalCluster`` of as many one-thread worker processes (``--no-dask``: skip);
+* serially built once with the sensitivities of the objective to the three inputs
+  (``sensitivities=True``: from the shared NLP's parameter multipliers), whose cost is
+  printed as a ratio to the run without them.
 
 Every run starts without a frozen solver cache (``ascent_opt.study._CACHES`` cleared), so
 each builds its own: serially once, on every worker once. The built-once tables must agree
@@ -73,6 +76,9 @@ def main(argv=None):
         with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
                           dashboard_address=None) as cluster, Client(cluster) as client:
             run(f"Dask LocalCluster, {args.workers} workers", scheduler=client)
+    rates = "serial, built once, sensitivities"
+    run(rates, sensitivities=True)
+    with_rates = runs.pop(rates)
 
     def untimed(rows):
         return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
@@ -90,9 +96,15 @@ def main(argv=None):
         s = runs[name].summary()
         print(f"  {name:<34} {s['seconds']:6.2f} s  {s['cases_per_second']:6.2f} cases/s  "
               f"{base / s['seconds']:5.2f}x  verified {s['succeeded']}/{s['cases']}")
+    cost = with_rates.summary()["seconds"] / reference.summary()["seconds"]
+    columns = set(reference.rows[0])
+    same_rates = untimed(reference.rows) == untimed(
+        [{k: v for k, v in r.items() if k in columns} for r in with_rates.rows])
     print(f"  built-once tables identical across serial, workers and Dask: {same}; "
           f"largest relative objective difference built once vs rebuilt: {diff:.1e}")
-    return 0 if same else 1
+    print(f"  with the sensitivities to {len(vary)} inputs: {cost:.2f}x the time of the "
+          f"built-once run, its other columns identical: {same_rates}")
+    return 0 if same and same_rates else 1
 
 
 if __name__ == "__main__":

@@ -71,3 +71,45 @@ def test_solve_json_reports_the_sensitivities(capsys):
         doc["shadow_prices"]["max_dynamic_pressure"], rel=1e-6)
     assert main(["solve", "ascent200", "--nodes", "60", "--sensitivities"]) == 0
     assert "vehicle.stages[0].isp_vac" in capsys.readouterr().out
+
+
+def test_a_shared_nlp_gives_the_rates_of_its_parameters_from_their_multipliers(
+        ascent200, monkeypatch):
+    """On a shared parametric NLP (solve(..., reuse=)), the inputs that are NLP parameters
+    are differentiated through IPOPT's lam_p, with no assembly; the others (a mass moves
+    the structure) as before. Both agree with the assembled Lagrangian."""
+    from ascent_opt.nlp import sensitivity as nlp_sensitivity
+    from ascent_opt.nlp.reuse import SolverCache
+
+    problem, solution = ascent200
+    cache = SolverCache()
+    solve(problem, MESH, refine=False, ipopt=TIGHT, reuse=cache)
+    case = set_path(problem, "vehicle.stages[0].isp_vac", 1.01 * get_path(
+        problem, "vehicle.stages[0].isp_vac"))
+    shared = solve(case, MESH, refine=False, ipopt=TIGHT, reuse=cache)
+    assert shared.converged and "lam_p" in shared.raw and "lam_p" not in solution.raw
+    parameters = ["vehicle.stages[0].thrust_vac", "vehicle.stages[0].isp_vac",
+                  "vehicle.stages[0].drag_coefficient", "limits.max_dynamic_pressure"]
+    assembled = sensitivities(replace_raw(shared, lam_p=None), parameters + [
+        "vehicle.stages[0].dry_mass"])
+
+    def no_assembly(*args, **kwargs):
+        raise AssertionError("an NLP parameter's rate assembled the NLP")
+
+    with monkeypatch.context() as m:
+        m.setattr(nlp_sensitivity, "build", no_assembly)
+        from_multipliers = sensitivities(shared, parameters)
+        with pytest.raises(AssertionError, match="assembled"):
+            sensitivities(shared, ["vehicle.stages[0].dry_mass"])
+    for path in parameters:
+        assert from_multipliers[path] == pytest.approx(assembled[path], rel=1e-7)
+    assert sensitivities(shared, ["vehicle.stages[0].dry_mass"])[
+        "vehicle.stages[0].dry_mass"] == assembled["vehicle.stages[0].dry_mass"]
+
+
+def replace_raw(solution, **changes):
+    """``solution`` with entries of its raw results changed (None: removed)."""
+    import dataclasses
+
+    raw = {k: v for k, v in {**solution.raw, **changes}.items() if v is not None}
+    return dataclasses.replace(solution, raw=raw)

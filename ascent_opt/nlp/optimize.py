@@ -376,7 +376,8 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
         if shared is not None:  # else: solved afresh below, failures included
             return _finished(problem, method, steering, shared.built, shared.result,
                              shared.stats, opts, shared.build_seconds, shared.solve_seconds,
-                             objective, targets, resimulate, plan=shared.plan, p=shared.p)
+                             objective, targets, resimulate, plan=shared.plan, p=shared.p,
+                             parametric=shared.parametric)
     built, plan, traj = build(problem, method, steering, guess, objective=objective,
                               targets=targets)
     nlp_opts = {"ipopt": opts, "print_time": False, "error_on_fail": False}
@@ -395,9 +396,10 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
 
 
 def _finished(problem, method, steering, built, res, stats, opts, build_s, solve_s, objective,
-              targets, resimulate, plan=None, p=None):
-    """The Solution of an IPOPT result on ``built`` (its parameters ``p`` if parametric),
-    diagnosed if it failed, re-flown and verified if asked."""
+              targets, resimulate, plan=None, p=None, parametric=None):
+    """The Solution of an IPOPT result on ``built`` (its parameters ``p`` if parametric,
+    read from a problem by ``parametric``), diagnosed if it failed, re-flown and verified if
+    asked."""
     if plan is None:
         plan = plan_phases(problem, steering)
     status = stats.get("return_status", "unknown")
@@ -405,6 +407,8 @@ def _finished(problem, method, steering, built, res, stats, opts, build_s, solve
         "Solve_Succeeded", "Solved_To_Acceptable_Level")
     sol = _solution(problem, method, steering, plan, built, res, status, converged,
                     iteration_count(stats, opts["max_iter"]), build_s, solve_s, p)
+    if parametric is not None:  # the parameter multipliers: sensitivities without assembly
+        sol.raw.update(lam_p=np.asarray(res["lam_p"]).ravel(), parametric=parametric)
     sol = replace(sol, objective_function=objective, targets_function=targets)
     if not converged:
         found = _elastic_diagnosis(problem, method, steering, opts, targets)

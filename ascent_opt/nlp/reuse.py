@@ -93,6 +93,25 @@ class Entry:
         return self.warm_solver
 
 
+@dataclass(frozen=True)
+class Parametric:
+    """How a shared NLP reads a problem: :meth:`values` gives the (folded) problem's
+    structure and its NLP parameters, so that a sensitivity can tell whether an input is a
+    parameter and how the parameters move with it."""
+
+    cache: "SolverCache"
+    steering: str
+    parameters: tuple
+    trim: bool
+
+    def values(self, problem):
+        """``(structure, nlp["p"])`` of ``problem`` on this NLP."""
+        folded = problem if self.trim else self.cache.fold(problem)
+        blank = STAGE_PARAMETERS[:3] if self.trim else STAGE_PARAMETERS
+        return (structure(folded, blank),
+                parameter_values(folded, self.steering, self.parameters))
+
+
 @dataclass
 class Reused:
     """A solve on a shared NLP: what :func:`ascent_opt.nlp.optimize.solve` reads back."""
@@ -104,6 +123,7 @@ class Reused:
     p: np.ndarray
     build_seconds: float
     solve_seconds: float
+    parametric: Parametric
 
 
 class SolverCache:
@@ -267,7 +287,8 @@ class SolverCache:
         if not self.frozen:
             entry.finished.append(Finished(p, res["x"], res["lam_g"], res["lam_x"]))
             del entry.finished[:-self.max_finished]
-        return Reused(built, entry.plan, res, stats, p, build_s, solve_s)
+        return Reused(built, entry.plan, res, stats, p, build_s, solve_s,
+                      Parametric(self, steering, built.parameters, trim))
 
     def _start(self, entry, p, folded, method, steering, objective, targets, guess):
         """``(solver, initial point arguments)`` of a case on a known structure: the

@@ -13,6 +13,12 @@ variables mean the same, and the Lagrangian is differenced there: two assemblies
 no solve. The same as differentiating through CasADi parameters, but it covers every
 number of a problem (masses, drag coefficients, limits, targets), not only those that
 were made parameters.
+
+A solution of a shared parametric NLP (``solve(..., reuse=)``, as studies solve) carries
+IPOPT's parameter multipliers lam_p = -dL/dp: for an input that only moves parameters
+(thrusts, Isp, reference areas, drag coefficients, limit values) the rate is then
+-sign s lam_p' dp/dh, with dp/dh differenced through the problem-to-parameter map alone (no
+assembly); other inputs are differenced through the Lagrangian as above.
 """
 
 import casadi as ca
@@ -42,6 +48,10 @@ def objective_rate(solution, perturbed, step):
     raw = solution.raw
     if not solution.converged or "guess" not in raw:
         raise SensitivityError("sensitivities need a converged solution of solve()")
+    if "lam_p" in raw:
+        rate = _parameter_rate(solution, perturbed, step)
+        if rate is not None:
+            return rate
     z = raw["z"]
     lam_g, lam_x = raw["lam_g"], raw["lam_x"]
     sign = raw["obj_sign"]
@@ -63,6 +73,22 @@ def objective_rate(solution, perturbed, step):
             _bound_term(lam_g, g, built.lbg, built.ubg)
             + _bound_term(lam_x, z, built.lbx, built.ubx)))
     return (phi[1] - phi[0]) / (2.0 * step)
+
+
+def _parameter_rate(solution, perturbed, step):
+    """The rate from the parameter multipliers of a shared NLP, or None where moving the
+    input changes more than the NLP's parameters."""
+    raw = solution.raw
+    parametric = raw["parametric"]
+    key, _ = parametric.values(solution.problem)
+    p = []
+    for h in (-step, step):
+        moved_key, moved_p = parametric.values(perturbed(h))
+        if moved_key != key:
+            return None
+        p.append(moved_p)
+    dp = (p[1] - p[0]) / (2.0 * step)
+    return -raw["obj_sign"] * raw["obj_scale"] * float(raw["lam_p"] @ dp)
 
 
 def _structure(plan):
