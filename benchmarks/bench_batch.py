@@ -129,13 +129,15 @@ def floor(problems, opts, loop, t_loop, workers):
     cvodes = inside[0]
     print(f"  one process: {total:.2f} s, of which {cvodes:.2f} s in the mapped CVODES calls; "
           f"loop / (that on {workers} processes) = {t_loop / (cvodes / workers):.1f} x at most")
-    tol = simulate_module.TOL
-    simulate_module.TOL = 1e-13
+    options = simulate_module.CVODES_OPTIONS  # what every flight's integrators are made with
+    tol = options["reltol"]
+    saved = dict(options)
+    options.update(abstol=1e-13, reltol=1e-13)
     simulate_module.integrators.cache_clear()
     try:
         reference = [simulate(p).summary() for p in problems[: len(loop)]]
     finally:
-        simulate_module.TOL = tol
+        options.update(saved)
         simulate_module.integrators.cache_clear()
     errors = {k: max(abs(tr.summary()[k] - r[k]) / abs(r[k])
                      for tr, r in zip(loop, reference, strict=True)) for k in KEYS}
