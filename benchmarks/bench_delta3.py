@@ -27,7 +27,8 @@ Targets, at yapss's accuracy (|m_f - 7529.7123| <= 0.01 kg):
 * yapss solve / ours solve >= 4.
 
 Both are reported for ours "solve only" (IPOPT call) and "build + solve" (the whole ``solve``
-call).
+call). "ok" is IPOPT's success for the in-process runs (not re-flown, so never *verified*)
+and the peers, and the verified verdict for the CLI, which re-flies its optimum.
 
 Run: ``python benchmarks/bench_delta3.py [--repeats K] [--peer-repeats K] [--no-peers]``.
 Prints a table and the ratios; writes no files.
@@ -108,7 +109,7 @@ def run_ours(problem, make_method):
     wall = time.perf_counter() - t0
     return {"bs": wall, "build": sol.build_seconds, "solve": sol.solve_seconds,
             "iterations": sol.iterations, "mass": sol.objective, "tf": sol.final_time,
-            "success": sol.success, "status": sol.status}
+            "success": sol.converged, "status": sol.status}  # resimulate=False: unverified
 
 
 def run_cli(timeout):
