@@ -11,7 +11,8 @@
 Problems are plain frozen dataclasses and ``solve`` has no side effects, so the two runs
 must agree bit for bit; this is checked. Printed: solves per second of each, the speed-up
 (target: at least 0.7 x workers, measured against the serial run of the same invocation),
-the spread of the optimal final speed and how many cases converged.
+the spread of the optimal final speed and how many cases were verified (converged, and
+re-flown within their limits and targets).
 
 Run: ``python benchmarks/bench_dispersions.py [--cases N] [--workers K]``. Writes no files.
 """
@@ -84,7 +85,7 @@ def main(argv=None):
     speedup = serial_s / pool_s
     print(f"bench_dispersions: {args.cases} cases of ascent200, {MESH}, {args.workers} workers, "
           f"{os.cpu_count()} CPUs")
-    print(f"  converged {len(ok)} / {len(serial)}; final speed {min(speeds):.1f} .. "
+    print(f"  verified {len(ok)} / {len(serial)}; final speed {min(speeds):.1f} .. "
           f"{max(speeds):.1f} m/s (median {statistics.median(speeds):.1f}); "
           f"re-flight |dV| <= {max(abs(s.resim_final_error['V']) for s in ok):.2f} m/s")
     print(f"  serial {serial_s:.2f} s ({args.cases / serial_s:.1f} solves/s); "

@@ -148,7 +148,8 @@ def run_ours(problem, kind, nodes):
     wall = time.perf_counter() - t0
     return {"main": wall, "build": sol.build_seconds, "ipopt": sol.solve_seconds,
             "objective": normalized_objective(problem, OURS, sol.objective),
-            "tf": sol.final_time, "iterations": sol.iterations, "success": sol.success}
+            "tf": sol.final_time, "iterations": sol.iterations,
+            "success": sol.converged}  # resimulate=False: never verified, as the peers
 
 
 def run_cli(problem, kind, nodes, timeout):
