@@ -617,9 +617,9 @@ def _cmd_sweep(args) -> int:
                    store=args.out, progress=args.progress, sensitivities=args.sensitivities,
                    scheduler=args.scheduler, reuse=not args.no_reuse)
     if args.plot is not None:
-        from .plotting import plot_study
+        from .plotting import study_figure
 
-        _save_figure(plot_study(result).figure, args.plot)
+        _save_figure(study_figure(result)[0].figure, args.plot)
     doc = {"study": spec["name"], "description": spec["description"],
            "source": str(spec["source"]), "problem": spec["problem"].name,
            "task": spec["task"], "design": spec["design"],

@@ -1272,10 +1272,33 @@ def plot_study(result, output="objective", ax=None):
     return plot_dispersion(result, output, ax=ax)
 
 
+def study_figure(result, output="objective", figsize=None):
+    """What ``ascent-opt sweep --plot`` draws: :func:`plot_study` of ``output`` and, when
+    the table has sensitivities, :func:`plot_sensitivities` beside it: their mean over the
+    succeeded cases times 1 % of each input's mean, so that inputs of different units
+    compare. Returns the list of axes (their ``.figure`` is the Figure)."""
+    from .study import sensitivity_column
+
+    rated = bool(result.rows) and any(sensitivity_column(p) in result.rows[0]
+                                      for p in result.inputs)
+    with rc_context(STYLE):
+        fig = Figure(figsize=figsize or ((12.8, 4.4) if rated else (6.4, 4.4)),
+                     layout="constrained")
+        axes = list(np.atleast_1d(fig.subplots(1, 2 if rated else 1,
+                                               width_ratios=[3, 2] if rated else None)))
+        plot_study(result, output, ax=axes[0])
+        if rated:
+            percent = {p: 0.01 * float(np.nanmean(np.abs(_study_column(result, p)[0])))
+                       for p in result.inputs}
+            plot_sensitivities(result, ax=axes[1], scale=percent)
+            axes[1].set_xlabel(f"{_column_label(output)} change per 1 % of the input")
+    return axes
+
+
 __all__ = ["dashboard", "plot_losses", "plot_velocity_history",
            "plot_flight_path_angle_history", "plot_drag_loss_vs_thrust_to_weight",
            "plot_problem", "plot_winds", "plot_q_alpha", "plot_alpha", "plot_trim",
            "plot_static_margin", "plot_budget", "plot_poles", "plot_gust_response",
            "loads_dashboard", "plot_carpet", "plot_dispersion", "plot_scatter_matrix",
-           "plot_sensitivities", "plot_study",
+           "plot_sensitivities", "plot_study", "study_figure",
            "axis_label", "signals", "display_unit", "STYLE"]

@@ -738,13 +738,16 @@ class StudyResult:
         return Path(path)
 
     def table(self, columns=None, width=12):
-        """A plain-text table of ``columns`` (default: the inputs and a few outputs)."""
+        """A plain-text table of ``columns`` (default: the inputs, a few outputs and the
+        sensitivities, headed ``d/d <input>``, when the study has them)."""
         if columns is None:
             main = (["outcome", "objective", "final_time", "max_q", "max_load_factor"]
                     if self.task == "solve" else
                     ["message", "final_speed", "final_altitude", "final_mass", "max_q"])
             have = self.columns()
+            rates = [sensitivity_column(p) for p in self.inputs]
             columns = (["case", *self.inputs] + [c for c in main if c in have]
+                       + [c for c in rates if c in have]
                        + (["error"] if any(r.get("error") for r in self.rows) else []))
 
         def fmt(v):
@@ -754,7 +757,13 @@ class StudyResult:
                 return f"{v:.6g}"
             return str(v)
 
-        names = [c.split(".")[-1] if c in self.inputs else c for c in columns]
+        def name(column):
+            path = column.removeprefix(sensitivity_column(""))
+            short = path.split(".")[-1]
+            return (short if column in self.inputs else
+                    f"d/d {short}" if path != column and path in self.inputs else column)
+
+        names = [name(c) for c in columns]
         widths = [max(len(n), 5) for n in names]
         body = [[fmt(r.get(c)) for c in columns] for r in self.rows]
         for row in body:

@@ -2,6 +2,7 @@
 and spawned workers, faults (a raising, a hanging and a dying case), store and resume, ``ascent-opt
 sweep``."""
 
+import dataclasses
 import json
 import math
 import os
@@ -419,6 +420,26 @@ def test_study_plots_draw_the_table(q_grid):
     mean = np.mean([r["d_objective/d_vehicle.stages[0].isp_vac"] for r in result.rows])
     assert bars.patches[1].get_width() == pytest.approx(mean)
     assert len(plot_scatter_matrix(result).axes) == 9
+
+
+def test_the_table_and_the_study_figure_show_the_sensitivities(q_grid):
+    from ascent_opt.plotting import study_figure
+
+    _, result = q_grid
+    head, *body = result.table().splitlines()
+    assert head.split()[-4:] == ["d/d", "max_dynamic_pressure", "d/d", "isp_vac"]
+    path = "vehicle.stages[0].isp_vac"
+    assert float(body[3].split()[-1]) == pytest.approx(result.rows[3][f"d_objective/d_{path}"],
+                                                       rel=1e-5)
+    carpet, bars = study_figure(result)
+    assert carpet.figure is bars.figure and carpet.get_xlabel() == result.inputs[0]
+    mean = np.mean([r[f"d_objective/d_{path}"] for r in result.rows])
+    percent = 0.01 * np.mean([r[path] for r in result.rows])
+    assert bars.patches[1].get_width() == pytest.approx(mean * percent)
+    assert "per 1 % of the input" in bars.get_xlabel()
+    plain = dataclasses.replace(result, rows=[
+        {k: v for k, v in r.items() if not k.startswith("d_objective")} for r in result.rows])
+    assert len(study_figure(plain)) == 1 and "d/d" not in plain.table()
 
 
 def test_sweep_with_sensitivities_and_a_plot(tmp_path, capsys):
