@@ -51,8 +51,9 @@ class Guidance:
         ``pitchover_angle`` from vertical, then thrust along the velocity: on the
         ``flat`` model the velocity over the ground (alpha = 0; in wind the angle of
         attack is then the air flow's angle to it), on the ``cartesian`` and
-        ``round`` models the air-relative velocity (zero angle of attack). ``pitch_rate``: after the rise the pitch attitude
-        falls at ``pitch_rate`` for ``pitch_duration``, then a gravity turn.
+        ``round`` models the air-relative velocity (zero angle of attack).
+        ``pitch_rate``: after the rise the pitch attitude falls at ``pitch_rate``
+        for ``pitch_duration``, then a gravity turn.
         ``pitch_table``: pitch attitude from ``pitch_table`` rows (time s,
         pitch deg) after the rise, then a gravity turn. ``vertical``: no turn.
     pitchover_speed : float
