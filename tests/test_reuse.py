@@ -178,3 +178,34 @@ def test_a_constant_drag_coefficient_is_a_parameter_even_with_trim(ascent200):
     assert all(g.success for g in got) and len(cache.entries) == cache.builds == 2
     assert cache.hits == 2 * len(cases) - 2
     assert_same(solve(cases[2], MESH, ipopt=TIGHT), got[2])
+
+
+def test_a_shared_solve_is_planned_for_its_own_numbers():
+    """Thrust is an NLP parameter, so cases of one structure have other burn durations:
+    a shared solve's plan is the case's (delta3's phases burn for fixed durations)."""
+    from ascent_opt.phases import plan_phases
+
+    base = load_problem("delta3")
+    case = with_stage(base, thrust_vac=base.vehicle.stages[0].thrust_vac * 1.01)
+    cache = SolverCache()
+    solve(base, refine=False, reuse=cache)
+    shared = solve(case, refine=False, reuse=cache)
+    assert cache.hits == 1 and shared.converged
+    own = [p.duration for p in plan_phases(case, shared.steering)]
+    assert [p.duration for p in shared.plan] == own
+    assert own[0] != plan_phases(base, shared.steering)[0].duration
+
+
+def test_a_shared_solve_pickles_without_its_cache(ascent200):
+    """A Solution from a shared NLP travels between processes (a process pool returns it)
+    and keeps no reference to the cache's NLPs and solvers."""
+    import pickle
+
+    cache = SolverCache()
+    solve(ascent200, MESH, refine=False, reuse=cache)
+    case = with_stage(ascent200, isp_vac=ascent200.vehicle.stages[0].isp_vac * 1.01)
+    shared = solve(case, MESH, refine=False, reuse=cache)
+    assert cache.hits == 1
+    restored = pickle.loads(pickle.dumps(shared))
+    assert restored.objective == shared.objective
+    assert not any(isinstance(v, SolverCache) for v in vars(shared.raw["parametric"]).values())

@@ -103,6 +103,9 @@ def test_a_shared_nlp_gives_the_rates_of_its_parameters_from_their_multipliers(
             sensitivities(shared, ["vehicle.stages[0].dry_mass"])
     for path in parameters:
         assert from_multipliers[path] == pytest.approx(assembled[path], rel=1e-7)
+    import pickle
+
+    assert sensitivities(pickle.loads(pickle.dumps(shared)), parameters) == from_multipliers
     assert sensitivities(shared, ["vehicle.stages[0].dry_mass"])[
         "vehicle.stages[0].dry_mass"] == assembled["vehicle.stages[0].dry_mass"]
 

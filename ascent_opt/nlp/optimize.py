@@ -376,8 +376,8 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
         if shared is not None:  # else: solved afresh below, failures included
             return _finished(problem, method, steering, shared.built, shared.result,
                              shared.stats, opts, shared.build_seconds, shared.solve_seconds,
-                             objective, targets, resimulate, plan=shared.plan, p=shared.p,
-                             parametric=shared.parametric)
+                             objective, targets, resimulate, p=shared.p,
+                             parametric=shared.parametric)  # planned for this case's numbers
     built, plan, traj = build(problem, method, steering, guess, objective=objective,
                               targets=targets)
     nlp_opts = {"ipopt": opts, "print_time": False, "error_on_fail": False}

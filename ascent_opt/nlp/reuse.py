@@ -81,7 +81,6 @@ class Entry:
     warm-started, made when first needed) and its finished cases."""
 
     built: object
-    plan: tuple
     solver: ca.Function
     options: dict
     warm_solver: ca.Function = None
@@ -99,14 +98,14 @@ class Parametric:
     structure and its NLP parameters, so that a sensitivity can tell whether an input is a
     parameter and how the parameters move with it."""
 
-    cache: "SolverCache"
+    references: dict  # the cache's drag-table references when the case was solved
     steering: str
     parameters: tuple
     trim: bool
 
     def values(self, problem):
         """``(structure, nlp["p"])`` of ``problem`` on this NLP."""
-        folded = problem if self.trim else self.cache.fold(problem)
+        folded = problem if self.trim else fold_drag(problem, self.references)
         blank = STAGE_PARAMETERS[:3] if self.trim else STAGE_PARAMETERS
         return (structure(folded, blank),
                 parameter_values(folded, self.steering, self.parameters))
@@ -117,7 +116,6 @@ class Reused:
     """A solve on a shared NLP: what :func:`ascent_opt.nlp.optimize.solve` reads back."""
 
     built: object
-    plan: tuple
     result: dict
     stats: dict
     p: np.ndarray
@@ -184,33 +182,7 @@ class SolverCache:
     def fold(self, problem):
         """``problem`` with each stage's drag coefficient folded into a reference met
         before (see the module docstring); the problem itself where none applies."""
-        if (problem.model not in FOLDABLE or dynamics.MODELS.get(problem.model)
-                is not _BUNDLED[problem.model]):
-            return problem
-        stages, changed = [], False
-        for i, st in enumerate(problem.vehicle.stages):
-            if np.isscalar(st.drag_coefficient):  # a parameter already: nothing to fold
-                stages.append(st)
-                continue
-            refs = self.references.setdefault(i, [])
-            for ref in refs:
-                k = drag_ratio(st.drag_coefficient, ref)
-                if k is not None:
-                    break
-            else:
-                k, ref = 1.0, st.drag_coefficient
-                if not self.frozen:
-                    refs.append(ref)
-            if k != 1.0:
-                st = dataclasses.replace(st, drag_coefficient=ref,
-                                         reference_area=st.reference_area * k,
-                                         lift_curve_slope=st.lift_curve_slope / k)
-                changed = True
-            stages.append(st)
-        if not changed:
-            return problem
-        return problem.replace(vehicle=dataclasses.replace(problem.vehicle,
-                                                           stages=tuple(stages)))
+        return fold_drag(problem, self.references, learn=not self.frozen)
 
     def key(self, problem, method, steering, objective, targets, options, trim=False):
         """What must be equal for two (folded) problems to share an NLP: the problem with
@@ -255,9 +227,9 @@ class SolverCache:
             if self.frozen:
                 self.misses += 1
                 return None
-            built, plan, _ = build(folded, method, steering, guess, objective=objective,
-                                   targets=targets, parametric=True)
-            entry = Entry(built, plan, _nlpsol(built, options), dict(options))
+            built, _, _ = build(folded, method, steering, guess, objective=objective,
+                                targets=targets, parametric=True)
+            entry = Entry(built, _nlpsol(built, options), dict(options))
             self.entries[key] = entry
             self.builds += 1
             while len(self.entries) > self.max_entries:
@@ -287,8 +259,9 @@ class SolverCache:
         if not self.frozen:
             entry.finished.append(Finished(p, res["x"], res["lam_g"], res["lam_x"]))
             del entry.finished[:-self.max_finished]
-        return Reused(built, entry.plan, res, stats, p, build_s, solve_s,
-                      Parametric(self, steering, built.parameters, trim))
+        return Reused(built, res, stats, p, build_s, solve_s,
+                      Parametric({i: tuple(r) for i, r in self.references.items()},
+                                 steering, built.parameters, trim))
 
     def _start(self, entry, p, folded, method, steering, objective, targets, guess):
         """``(solver, initial point arguments)`` of a case on a known structure: the
@@ -353,6 +326,39 @@ def structure(problem, blank=STAGE_PARAMETERS):
             return repr(obj)  # -0.0 and nan are themselves; 1 and 1.0 are not equal here
         return obj if _hashable(obj) else repr(obj)
     return freeze(problem)
+
+
+def fold_drag(problem, references, learn=False):
+    """``problem`` with each stage's C_D(Mach) table folded into a positive multiple of it
+    in ``references`` (stage index -> the tables met first; ``learn``: a table without one
+    is added), the reference area times the multiple and the lift-curve slope divided by it
+    (the same dynamics); the problem itself where none applies."""
+    if (problem.model not in FOLDABLE or dynamics.MODELS.get(problem.model)
+            is not _BUNDLED[problem.model]):
+        return problem
+    stages, changed = [], False
+    for i, st in enumerate(problem.vehicle.stages):
+        if np.isscalar(st.drag_coefficient):  # a parameter already: nothing to fold
+            stages.append(st)
+            continue
+        refs = references.setdefault(i, []) if learn else references.get(i, ())
+        for ref in refs:
+            k = drag_ratio(st.drag_coefficient, ref)
+            if k is not None:
+                break
+        else:
+            k, ref = 1.0, st.drag_coefficient
+            if learn:
+                refs.append(ref)
+        if k != 1.0:
+            st = dataclasses.replace(st, drag_coefficient=ref,
+                                     reference_area=st.reference_area * k,
+                                     lift_curve_slope=st.lift_curve_slope / k)
+            changed = True
+        stages.append(st)
+    if not changed:
+        return problem
+    return problem.replace(vehicle=dataclasses.replace(problem.vehicle, stages=tuple(stages)))
 
 
 def _finite(v):
