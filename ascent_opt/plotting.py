@@ -1151,6 +1151,13 @@ def _study_column(result, name):
     return values, ok
 
 
+def _succeeded_mean(result, name):
+    """The mean of a study column over its succeeded (verified) cases, NaN if none."""
+    values, ok = _study_column(result, name)
+    values = values[ok & np.isfinite(values)]
+    return float(np.mean(values)) if values.size else math.nan
+
+
 def _column_label(name):
     return literal(name.replace("_", " ") if "." not in name else name)
 
@@ -1237,8 +1244,7 @@ def plot_sensitivities(rates, ax=None, scale=None):
     units: then the bar is the objective change per 1 % of the input). Returns the axes."""
     if hasattr(rates, "rows"):
         cols = [c for c in rates.rows[0] if c.startswith("d_objective/d_")] if rates.rows else []
-        rates = {c.removeprefix("d_objective/d_"): float(np.nanmean(_study_column(rates, c)[0]))
-                 for c in cols}
+        rates = {c.removeprefix("d_objective/d_"): _succeeded_mean(rates, c) for c in cols}
     names = list(rates)
     values = [rates[k] * (scale or {}).get(k, 1.0) for k in names]
     ax = _new_axes(ax, figsize=(6.4, 0.45 * len(names) + 1.2))
@@ -1288,8 +1294,7 @@ def study_figure(result, output="objective", figsize=None):
                                                width_ratios=[3, 2] if rated else None)))
         plot_study(result, output, ax=axes[0])
         if rated:
-            percent = {p: 0.01 * float(np.nanmean(np.abs(_study_column(result, p)[0])))
-                       for p in result.inputs}
+            percent = {p: 0.01 * abs(_succeeded_mean(result, p)) for p in result.inputs}
             plot_sensitivities(result, ax=axes[1], scale=percent)
             axes[1].set_xlabel(f"{_column_label(output)} change per 1 % of the input")
     return axes

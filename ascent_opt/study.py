@@ -65,7 +65,7 @@ from statistics import NormalDist
 
 import numpy as np
 
-from .forking import fork_context
+from .forking import fork_context, may_start_processes
 from .validation import ProblemError, read_toml, show
 
 DESIGNS = ("grid", "lhs", "montecarlo")
@@ -853,6 +853,10 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
                            "callable task(problem) -> dict")
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ProblemError(f"workers = {show(workers)}: must be a positive integer")
+    if (workers > 1 or timeout is not None) and scheduler is None and not may_start_processes():
+        raise ProblemError(f"workers = {workers}, timeout = {show(timeout)}: this is a daemonic "
+                           "process (a study's or a Dask worker), which cannot start worker "
+                           "processes; run the study here with workers = 1 and no timeout")
     if timeout is not None:
         timeout = _number("timeout", timeout)
         if not timeout > 0:

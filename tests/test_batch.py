@@ -183,3 +183,29 @@ def test_pitch_programs_fly_as_simulate_flies_them(guidance):
     problems = [base, base.replace(vehicle=dataclasses.replace(base.vehicle,
                                                                payload_mass=2500.0))]
     assert_agrees(problems, simulate_batch(problems, jit=False))
+
+
+def _batch_in_a_daemon(problems, queue):
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = simulate_batch(problems, jit=False, workers=2)
+    queue.put(([result.summary(i)["final_speed"] for i in range(len(problems))],
+               [str(w.message) for w in caught]))
+
+
+def test_workers_in_a_daemonic_process_fly_here_and_say_so():
+    """A study's worker (daemonic) may not start processes: the batch flies its flights
+    itself with a warning instead of failing every flight."""
+    import multiprocessing
+
+    problems = dispersed(load_problem("two_stage"), 3, 11)
+    ctx = multiprocessing.get_context("fork")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_batch_in_a_daemon, args=(problems, queue), daemon=True)
+    proc.start()
+    speeds, warned = queue.get(timeout=120)
+    proc.join()
+    assert speeds == [simulate(p).summary()["final_speed"] for p in problems]
+    assert any("may start processes" in w for w in warned)

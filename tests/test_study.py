@@ -244,6 +244,28 @@ def test_faults_fail_their_case_and_spare_the_others(ascent200, task, words, kwa
     assert result.summary()["failed"] == 1
 
 
+def _study_in_a_daemon(problem, queue):
+    try:
+        study(problem, {Q: [1.0, 2.0]}, task=echo, workers=2)
+        queue.put("ran")
+    except ProblemError as e:
+        queue.put(str(e))
+
+
+def test_a_daemonic_process_cannot_run_workers_and_says_so(ascent200):
+    """A study inside a study's (or Dask's) worker, which may not start processes, is
+    refused with the reason instead of failing in multiprocessing."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("fork")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_study_in_a_daemon, args=(ascent200, queue), daemon=True)
+    proc.start()
+    said = queue.get(timeout=60)
+    proc.join()
+    assert "workers = 2" in said and "daemonic process" in said
+
+
 def test_invalid_case_is_a_failed_row(ascent200):
     # each value is valid alone; together the vehicle cannot lift off
     vary = {THRUST: [1.3e6, 1.9e6], "vehicle.stages[0].dry_mass": [12000.0, 30000.0]}
@@ -437,6 +459,13 @@ def test_the_table_and_the_study_figure_show_the_sensitivities(q_grid):
     percent = 0.01 * np.mean([r[path] for r in result.rows])
     assert bars.patches[1].get_width() == pytest.approx(mean * percent)
     assert "per 1 % of the input" in bars.get_xlabel()
+    failed = dataclasses.replace(result, rows=[
+        {**r, "success": False, f"d_objective/d_{path}": 1e9} if k == 0 else r
+        for k, r in enumerate(result.rows)])
+    rest = result.rows[1:]  # the succeeded cases alone
+    assert study_figure(failed)[1].patches[1].get_width() == pytest.approx(
+        np.mean([r[f"d_objective/d_{path}"] for r in rest])
+        * 0.01 * np.mean([r[path] for r in rest]))
     plain = dataclasses.replace(result, rows=[
         {k: v for k, v in r.items() if not k.startswith("d_objective")} for r in result.rows])
     assert len(study_figure(plain)) == 1 and "d/d" not in plain.table()

@@ -192,7 +192,8 @@ def simulate_batch(problems, *, workers: int = 1, jit: bool = True, series: bool
     if workers > 1 and n > 2 and fork is None:
         warnings.warn(f"simulate_batch: workers = {workers}, but worker processes are forked "
                       "only on Linux from a process with no other thread running (not a "
-                      "Jupyter kernel); all flights are flown in this process",
+                      "Jupyter kernel) that may start processes (not a study's or Dask's "
+                      "worker); all flights are flown in this process",
                       RuntimeWarning, stacklevel=2)
     if fork is None:
         rows = _fly_share(contexts, series, 0, n)
