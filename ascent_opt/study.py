@@ -49,6 +49,7 @@ runs only the cases not in it and returns the full table.
 
 import csv
 import dataclasses
+import hashlib
 import itertools
 import math
 import multiprocessing
@@ -648,35 +649,103 @@ def _write_table(path, rows, columns):
 
 
 class _Store:
-    """Rows appended to a CSV file as they finish; the header widened (the file rewritten)
-    only when a row brings a new column."""
+    """Rows appended to a CSV file as they finish, each with the study's key (its task,
+    method, sensitivities, varied paths and a digest of its problem: :func:`study_key`) in
+    the ``study`` column; the header widened (the file rewritten) only when a row brings a
+    new column. Nothing is written before :meth:`kept` has accepted the file's rows."""
 
-    def __init__(self, path, columns):
+    def __init__(self, path, columns, key):
         self.path = Path(path)
-        self.columns = list(columns)
-        self.rows = read_table(self.path) if self.path.exists() else []
+        self.columns = [*columns, "study"]
+        self.key = key
+        self.rows, self.header, self.dirty = [], None, False
+        if not self.path.exists():
+            return
+        with open(self.path, newline="", encoding="utf-8") as f:
+            lines = list(csv.reader(f))
+        if not lines:
+            return
+        self.header, body = lines[0], lines[1:]
+        if "case" not in self.header or "study" not in self.header:
+            raise ProblemError(f"store {str(self.path)!r}: not a study table (its header has "
+                               "no 'case' and 'study' columns); use another store file")
+        if body and len(body[-1]) < len(self.header):  # cut off while being written
+            body, self.dirty = body[:-1], True
+        for i, cells in enumerate(body, start=2):
+            if len(cells) != len(self.header):
+                raise ProblemError(f"store {str(self.path)!r}, line {i}: {len(cells)} cells "
+                                   f"under a header of {len(self.header)}; use another store "
+                                   "file")
+            self.rows.append({k: _parse_cell(v) for k, v in zip(self.header, cells,
+                                                                strict=True)})
+
+    def kept(self, cases, inputs):
+        """``{case: row}`` of the file's rows, checked to be this study's cases; then the
+        file is ready for appending (its header widened to this study's columns)."""
+        kept = {}
         for row in self.rows:
+            k = row.get("case")
+            if not isinstance(k, int) or not 0 <= k < len(cases):
+                raise ProblemError(f"store {str(self.path)!r}: row case = {show(k)} is not a "
+                                   f"case of this study (0 to {len(cases) - 1}); use another "
+                                   "store file")
+            if row.get("study") != self.key:
+                raise ProblemError(f"store {str(self.path)!r}: case {k} is another study's "
+                                   f"({_key_difference(row.get('study'), self.key)}); use "
+                                   "another store file")
+            for path in inputs:
+                if row.get(path) != cases[k][path]:
+                    raise ProblemError(
+                        f"store {str(self.path)!r}: case {k} has {path} = "
+                        f"{show(row.get(path))}, this study {show(cases[k][path])}: another "
+                        "study's results; use another store file")
             if row.get("error") is None:
                 row["error"] = ""
-        header = None
-        if self.path.exists():
-            with open(self.path, newline="", encoding="utf-8") as f:
-                header = next(csv.reader(f), None)
-        if header:
-            self.columns = header + [c for c in self.columns if c not in header]
-        if header != self.columns:
-            _write_table(self.path, self.rows, self.columns)
+            kept[k] = {c: v for c, v in row.items() if c != "study"}
+        if self.header:
+            self.columns = self.header + [c for c in self.columns if c not in self.header]
+        if self.header != self.columns or self.dirty:
+            self._rewrite()
+        return kept
 
     def append(self, row):
+        row = {**row, "study": self.key}
         self.rows.append(row)
         new = [k for k in row if k not in self.columns]
         if new:
             self.columns += new
-            _write_table(self.path, self.rows, self.columns)
+            self._rewrite()
             return
         with open(self.path, "a", newline="", encoding="utf-8") as f:
             csv.DictWriter(f, self.columns, lineterminator="\n").writerow(
                 {k: _cell(row.get(k)) for k in self.columns})
+
+    def _rewrite(self):
+        _write_table(self.path, [{"study": self.key, **r} for r in self.rows], self.columns)
+
+
+def study_key(problem, task, method, sensitivities, inputs):
+    """What a stored row must have been run with to be kept by a resumed study: its task,
+    method, sensitivities, varied paths and a digest of the problem (every number of it)."""
+    from .nlp.reuse import structure
+
+    digest = hashlib.sha256(repr(structure(problem, blank=())).encode()).hexdigest()[:16]
+    name = task if isinstance(task, str) else (
+        f"{getattr(task, '__module__', '?')}.{getattr(task, '__qualname__', 'task')}")
+    return "; ".join([f"task={name}", f"method={method!r}",
+                      f"sensitivities={bool(sensitivities)}", "inputs=" + ",".join(inputs),
+                      f"problem={digest}"])
+
+
+def _key_difference(theirs, ours):
+    """Which parts of two study keys differ, as text."""
+    def parts(key):
+        return dict(p.split("=", 1) for p in str(key or "").split("; ") if "=" in p)
+
+    a, b = parts(theirs), parts(ours)
+    names = [k for k in b if a.get(k) != b[k]]
+    return "; ".join(f"{k} {a.get(k, '(none)')} there, {b[k]} here" for k in names) or \
+        f"key {show(theirs)}"
 
 
 # ---------------------------------------------------------------- the study
@@ -883,12 +952,12 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         outputs = outputs + tuple(sensitivity_column(p) for p in vary)
     if task == "solve" and reuse:
         run = ("solve", run[1] if isinstance(run, tuple) else (), problem)
-    columns = ["case", *inputs, *outputs, "success", "error", "seconds"]
+    columns = list(dict.fromkeys(["case", *inputs, *outputs, "success", "error", "seconds"]))
     kept = {}
     sink = None
     if store is not None:
-        sink = _Store(store, columns)
-        kept = _resumed(sink, cases, inputs)
+        sink = _Store(store, columns, study_key(problem, task, method, sensitivities, inputs))
+        kept = sink.kept(cases, inputs)
     rows = dict(kept)
     bar = _Progress(len(cases), len(kept), progress)
 
@@ -931,24 +1000,6 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
     return StudyResult(ordered, inputs, seconds, len(cases) - len(kept),
                        task if isinstance(task, str) else getattr(task, "__name__", "task"),
                        None if store is None else str(store))
-
-
-def _resumed(sink, cases, inputs):
-    """``{case: row}`` of the store's rows, checked to be cases of this study."""
-    kept = {}
-    for row in sink.rows:
-        k = row.get("case")
-        if not isinstance(k, int) or not 0 <= k < len(cases):
-            raise ProblemError(f"store {str(sink.path)!r}: row case = {show(k)} is not a case "
-                               f"of this study (0 to {len(cases) - 1}); use another store file")
-        for path in inputs:
-            if row.get(path) != cases[k][path]:
-                raise ProblemError(
-                    f"store {str(sink.path)!r}: case {k} has {path} = {show(row.get(path))}, "
-                    f"this study {show(cases[k][path])}: another study's results; use another "
-                    "store file")
-        kept[k] = row
-    return kept
 
 
 # ---------------------------------------------------------------- study files

@@ -73,17 +73,14 @@ def dying(problem):
 
 
 def counting(problem):
-    """Counts its calls in the file named by $STUDY_COUNTER (one line per case)."""
-    with open(os.environ["STUDY_COUNTER"], "a") as f:
-        f.write(f"{problem.limits.max_dynamic_pressure}\n")
-    return echo(problem)
-
-
-def interrupted(problem):
-    """Stops the study at q = 3 like a Ctrl-C."""
-    if problem.limits.max_dynamic_pressure == 3.0:
+    """Counts its calls in the file named by $STUDY_COUNTER (one line per case); stops the
+    study like a Ctrl-C at q = $STUDY_STOP_AT."""
+    q = problem.limits.max_dynamic_pressure
+    if str(q) == os.environ.get("STUDY_STOP_AT"):
         raise KeyboardInterrupt
-    return counting(problem)
+    with open(os.environ["STUDY_COUNTER"], "a") as f:
+        f.write(f"{q}\n")
+    return echo(problem)
 
 
 # ---------------------------------------------------------------- paths
@@ -280,8 +277,10 @@ def test_resume_runs_only_the_missing_cases(ascent200, tmp_path, monkeypatch):
     monkeypatch.setenv("STUDY_COUNTER", str(counter))
     store = tmp_path / "store.csv"
     vary = {Q: [1.0, 2.0, 3.0, 4.0, 5.0]}
+    monkeypatch.setenv("STUDY_STOP_AT", "3.0")
     with pytest.raises(KeyboardInterrupt):  # stopped at case 2: cases 0 and 1 stored
-        study(ascent200, vary, task=interrupted, store=store)
+        study(ascent200, vary, task=counting, store=store)
+    monkeypatch.delenv("STUDY_STOP_AT")
     assert [r["case"] for r in read_table(store)] == [0, 1]
     assert store.read_text().count("case,") == 1
     full = study(ascent200, vary, task=counting, store=store)
@@ -294,6 +293,37 @@ def test_resume_runs_only_the_missing_cases(ascent200, tmp_path, monkeypatch):
     assert [r["case"] for r in read_table(store)] == [0, 1, 2, 3, 4]
     with pytest.raises(ProblemError, match="another study"):
         study(ascent200, {Q: [1.0, 2.5, 3.0, 4.0, 5.0]}, task=counting, store=store)
+
+
+def test_a_store_keeps_only_the_same_studys_rows(ascent200, tmp_path):
+    """A resumed study keeps stored rows only if they were run with its task, method,
+    sensitivities, varied paths and problem; a file that is no study table, or whose rows
+    were another study's, is refused before anything is written to it; a row cut off by a
+    kill is run again."""
+    store = tmp_path / "store.csv"
+    vary = {Q: [1.0, 2.0]}
+    study(ascent200, vary, task=echo, store=store)
+    text = store.read_text()
+    assert text.splitlines()[0].split(",").count("success") == 1
+    heavier = set_path(ascent200, "vehicle.payload_mass", 100.0)
+    for kwargs, words in [({"task": counting}, "test_study.echo there, test_study.counting here"),
+                          ({"problem": heavier}, "problem"),
+                          ({"vary": {Q: [1.0, 2.0], THRUST: [1.9e6]}}, "inputs"),
+                          ({"task": "simulate"}, "task")]:
+        with pytest.raises(ProblemError, match="another study's") as e:
+            study(**{"problem": ascent200, "vary": vary, "task": echo, "store": store,
+                     **kwargs})
+        assert words in str(e.value)
+        assert store.read_text() == text  # refused before writing
+    other = tmp_path / "trajectory.csv"
+    other.write_text("time,altitude\n0,1\n")
+    with pytest.raises(ProblemError, match="not a study table"):
+        study(ascent200, vary, task=echo, store=other)
+    assert other.read_text() == "time,altitude\n0,1\n"
+    store.write_text(text[: text.rindex(",")])  # the last row cut off mid-line
+    again = study(ascent200, vary, task=echo, store=store)
+    assert again.summary()["ran"] == 1 and [r["q"] for r in again.rows] == [1.0, 2.0]
+    assert [r["case"] for r in read_table(store)] == [0, 1]
 
 
 def test_study_arguments_are_checked(ascent200):
