@@ -18,6 +18,7 @@ the vehicle would fly with the optimal controls.
 """
 
 import math
+import numbers
 import re
 from dataclasses import dataclass, replace
 
@@ -1162,10 +1163,11 @@ def _column_label(name):
     return literal(name.replace("_", " ") if "." not in name else name)
 
 
-def plot_carpet(result, output="objective", x=None, y=None, ax=None, levels=12):
-    """Filled contours of ``output`` over two varied inputs of a grid study (default: the
-    first two), the cases marked (x: failed), labelled by the column names (SI units, as
-    the table). Returns the axes."""
+def plot_carpet(result, output=None, x=None, y=None, ax=None, levels=12):
+    """Filled contours of ``output`` (default as :func:`plot_study`) over two varied
+    inputs of a grid study (default: the first two), the cases marked (x: failed),
+    labelled by the column names (SI units, as the table). Returns the axes."""
+    output = output or _default_output(result)
     x = x or result.inputs[0]
     y = y or result.inputs[1]
     xs, _ = _study_column(result, x)
@@ -1183,7 +1185,7 @@ def plot_carpet(result, output="objective", x=None, y=None, ax=None, levels=12):
                            colors="k", linewidths=0.5)
         ax.clabel(lines, fontsize=7, fmt="%.4g")
         ax.figure.colorbar(filled, ax=ax, label=_column_label(output))
-    ax.plot(xs[ok], ys[ok], "o", color="white", mec="k", ms=4, label="verified case")
+    ax.plot(xs[ok], ys[ok], "o", color="white", mec="k", ms=4, label=_case_label(result))
     if (~ok).any():
         ax.plot(xs[~ok], ys[~ok], "x", color="C3", ms=7, label="failed case")
     ax.set_xlabel(_column_label(x))
@@ -1193,9 +1195,10 @@ def plot_carpet(result, output="objective", x=None, y=None, ax=None, levels=12):
     return ax
 
 
-def plot_dispersion(result, output="objective", ax=None, bins=20):
-    """Histogram of ``output`` over the succeeded cases of a study, its mean and the
-    +-3 sigma band marked. Returns the axes."""
+def plot_dispersion(result, output=None, ax=None, bins=20):
+    """Histogram of ``output`` (default as :func:`plot_study`) over the succeeded cases of
+    a study, its mean and the +-3 sigma band marked. Returns the axes."""
+    output = output or _default_output(result)
     values, ok = _study_column(result, output)
     v = values[ok & np.isfinite(values)]
     ax = _new_axes(ax)
@@ -1257,28 +1260,56 @@ def plot_sensitivities(rates, ax=None, scale=None):
     return ax
 
 
-def plot_study(result, output="objective", ax=None):
-    """The plot of a study: a carpet over its first two inputs when it is a grid of
-    at least 2 x 2, a line over one input, else a histogram of ``output``. Returns the
-    axes."""
-    cols = [np.unique(_study_column(result, c)[0]) for c in result.inputs]
-    if len(cols) >= 2 and np.prod([len(c) for c in cols[:2]]) <= len(result.rows) \
-            and min(len(c) for c in cols[:2]) >= 2 and len(cols) == 2:
+def plot_study(result, output=None, ax=None):
+    """The plot of a study: a carpet over its two inputs when it is a grid of at least
+    2 x 2 over two numeric inputs, a line over a single numeric input (through the
+    succeeded cases; the failed ones marked on the axis), else a histogram of ``output``
+    (default: ``objective`` for a solve study, ``final_speed`` for a simulate study).
+    Returns the axes."""
+    output = output or _default_output(result)
+    numeric = [c for c in result.inputs if _is_numeric(result, c)]
+    cols = [np.unique(_study_column(result, c)[0]) for c in numeric]
+    if (len(result.inputs) == 2 and len(numeric) == 2
+            and np.prod([len(c) for c in cols]) <= len(result.rows)
+            and min(len(c) for c in cols) >= 2):
         return plot_carpet(result, output, ax=ax)
-    if len(cols) == 1 and len(cols[0]) == len(result.rows):
-        xs, ok = _study_column(result, result.inputs[0])
+    if len(result.inputs) == 1 and numeric and len(cols[0]) == len(result.rows):
+        xs, ok = _study_column(result, numeric[0])
         ys, _ = _study_column(result, output)
         ax = _new_axes(ax)
-        order = np.argsort(xs)
-        ax.plot(xs[order], ys[order], "-o", color="C0")
-        ax.plot(xs[~ok], ys[~ok], "x", color="C3")
-        ax.set_xlabel(_column_label(result.inputs[0]))
+        order = np.argsort(xs[ok])
+        ax.plot(xs[ok][order], ys[ok][order], "-o", color="C0", label=_case_label(result))
+        if (~ok).any():
+            ax.plot(xs[~ok], np.zeros((~ok).sum()), "x", color="C3", ms=8, clip_on=False,
+                    transform=ax.get_xaxis_transform(), label="failed case")
+            ax.legend(loc="best", fontsize=8)
+        ax.set_xlabel(_column_label(numeric[0]))
         ax.set_ylabel(_column_label(output))
         return ax
     return plot_dispersion(result, output, ax=ax)
 
 
-def study_figure(result, output="objective", figsize=None):
+def _default_output(result):
+    have = result.columns()
+    for name in ("objective", "final_speed"):
+        if name in have:
+            return name
+    return next((c for c in have if c not in result.inputs and c != "case"
+                 and _is_numeric(result, c)), "objective")
+
+
+def _is_numeric(result, name):
+    """Whether a study column holds numbers (None where missing; not True/False)."""
+    values = [r.get(name) for r in result.rows if r.get(name) is not None]
+    return bool(values) and all(isinstance(v, numbers.Real) and not isinstance(v, bool)
+                                for v in values)
+
+
+def _case_label(result):
+    return "verified case" if result.task == "solve" else "succeeded case"
+
+
+def study_figure(result, output=None, figsize=None):
     """What ``ascent-opt sweep --plot`` draws: :func:`plot_study` of ``output`` and, when
     the table has sensitivities, :func:`plot_sensitivities` beside it: their mean over the
     succeeded cases times 1 % of each input's mean, so that inputs of different units
@@ -1296,7 +1327,8 @@ def study_figure(result, output="objective", figsize=None):
         if rated:
             percent = {p: 0.01 * abs(_succeeded_mean(result, p)) for p in result.inputs}
             plot_sensitivities(result, ax=axes[1], scale=percent)
-            axes[1].set_xlabel(f"{_column_label(output)} change per 1 % of the input")
+            axes[1].set_xlabel(f"{_column_label(output or _default_output(result))} change "
+                               "per 1 % of the input")
     return axes
 
 

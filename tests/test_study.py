@@ -545,3 +545,30 @@ def test_a_study_method_without_a_kind_is_the_problems_default_as_on_the_command
                         '[vary]\n"limits.max_dynamic_pressure" = [40e3, 50e3]\n')
         method = load_study(path)["method"]
         assert type(method) is kind and method.count == 6
+
+
+def test_study_plots_show_the_succeeded_cases_and_any_input():
+    """The line over one input runs through the succeeded cases (failed ones marked on the
+    axis); an input of words gets a histogram, not a traceback; a simulate study plots its
+    final speed."""
+    from ascent_opt.plotting import plot_study
+    from ascent_opt.study import StudyResult
+
+    def rows(inputs, outputs, task="solve"):
+        table = [{"case": k, **i, **o, "error": ""} for k, (i, o) in
+                 enumerate(zip(inputs, outputs, strict=True))]
+        return StudyResult(table, tuple(inputs[0]), 1.0, len(table), task)
+
+    line = plot_study(rows([{Q: 1.0}, {Q: 2.0}, {Q: 3.0}],
+                           [{"objective": 10.0, "success": True},
+                            {"objective": 20.0, "success": True},
+                            {"objective": 1e4, "success": False}]))
+    assert list(line.lines[0].get_ydata()) == [10.0, 20.0]
+    assert list(line.lines[1].get_xdata()) == [3.0]  # the failed case, on the axis
+    words = plot_study(rows([{"vehicle.name": "a"}, {"vehicle.name": "b"}],
+                            [{"objective": 1.0, "success": True}] * 2))
+    assert words.get_title() == "objective: 2 of 2 cases"
+    grid = [{Q: q, THRUST: t} for q in (1.0, 2.0) for t in (3.0, 4.0)]
+    flown = plot_study(rows(grid, [{"final_speed": v, "success": True} for v in range(4)],
+                            task="simulate"))
+    assert flown.get_title() == "final speed over the study"
