@@ -67,10 +67,6 @@ EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141  # as if killed by SIGPIPE, like other command-line tools
-#: Refuse meshes whose NLP would not fit in memory: about this many bytes per collocation
-#: node and state or control (CasADi's graph, the Hessian and IPOPT's factorization;
-#: measured: 0.46 GB for two_stage on Trapezoidal(6000), 1.3 GB by this estimate).
-BYTES_PER_NODE_VARIABLE = 3_000
 
 class _BadInput(Exception):
     """Bad input found by the CLI itself (reported like a ProblemError)."""
@@ -306,31 +302,13 @@ def _ipopt(args):
 
 def _method(args, problem):
     from .nlp.optimize import default_method
-    from .nlp.transcription import transcription
+    from .nlp.transcription import check_memory, transcription
 
     if args.nodes is not None and args.nodes < 1:
         raise _BadInput(f"--nodes {args.nodes}: must be a positive integer")
     method = transcription(args.method or default_method(problem).name, args.nodes)
-    _check_memory(args, problem, method)
+    check_memory(problem, method, f"--nodes {args.nodes}")
     return method
-
-
-def _check_memory(args, problem, method):
-    """Refuse a mesh whose NLP would not fit in this machine's memory, with the estimate."""
-    from .models.binding import model_for
-
-    model = model_for(problem)
-    phases = len(problem.vehicle.stages) * 2 + 1
-    nodes = len(method.state_tau) + len(method.control_tau)
-    need = BYTES_PER_NODE_VARIABLE * nodes * (model.nx + model.nu) * phases
-    try:
-        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return
-    if need > 0.5 * have:
-        raise _BadInput(f"--nodes {args.nodes}: the NLP would need about {need / 2**30:.0f} GiB "
-                        f"of memory, this machine has {have / 2**30:.0f} GiB; use fewer nodes "
-                        "(the mesh is refined where needed anyway)")
 
 
 # ---------------------------------------------------------------- subcommands

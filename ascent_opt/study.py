@@ -70,6 +70,8 @@ from .forking import fork_context, may_start_processes
 from .validation import ProblemError, read_toml, show
 
 DESIGNS = ("grid", "lhs", "montecarlo")
+#: The most cases one study runs (its rows are kept in memory).
+MAX_CASES = 1_000_000
 TASKS = ("solve", "simulate")
 
 #: Outputs of a ``task="solve"`` case (SI units; losses in m/s; load factors in g0).
@@ -256,6 +258,12 @@ class TruncatedNormal:
 DISTRIBUTIONS = (Uniform, Normal, TruncatedNormal)
 
 
+def _support(dist):
+    """The values a study checks a distribution by: its bounds (uniform, truncated), or
+    its mean (normal, unbounded)."""
+    return (dist.mean,) if isinstance(dist, Normal) else (dist.lo, dist.hi)
+
+
 def _open(u):
     """``u`` moved into the open interval (0, 1) of an inverse CDF."""
     return min(max(u, 1e-15), 1.0 - 1e-15)
@@ -304,11 +312,16 @@ def design_cases(vary, design="grid", n=None, seed=0):
         if n is not None:
             raise ProblemError(f"n = {show(n)}: a grid has one case per combination of values; "
                                "leave n out")
+        if seed != 0:
+            raise ProblemError(f"seed = {show(seed)}: a grid draws nothing; leave seed out")
         grids = [_values(p, vary[p]) for p in paths]
         return [dict(zip(paths, combo, strict=True)) for combo in itertools.product(*grids)]
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ProblemError(f"n = {show(n)}: design {design!r} needs the number of cases, a "
                            "positive integer")
+    if n > MAX_CASES:
+        raise ProblemError(f"n = {n}: at most {MAX_CASES:,} cases in one study; split it "
+                           "(each case's draw depends only on the seed and its index)")
     dists = [vary[p] if isinstance(vary[p], DISTRIBUTIONS) else _Choice(_values(p, vary[p]))
              for p in paths]
     d = len(paths)
@@ -917,9 +930,31 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         solves converge to IPOPT tol 1e-10). About 3x the cases per second of a
         dispersion (``benchmarks/bench_reuse.py``). ``False``: every case built afresh.
     """
+    from .nlp.transcription import Transcription
+    from .problem import Problem
+
+    if not isinstance(problem, Problem):
+        raise ProblemError(f"problem = {show(problem)}: give a Problem (load_problem(name or "
+                           "path) reads one)")
     if not (task in TASKS or (callable(task) and not isinstance(task, str))):
         raise ProblemError(f"task = {show(task)}: must be one of {', '.join(TASKS)} or a "
                            "callable task(problem) -> dict")
+    if method is not None and not isinstance(method, Transcription):
+        raise ProblemError(f"method = {show(method)}: give a transcription (HermiteSimpson(40), "
+                           "Radau(8, 4), Trapezoidal(400)) or None")
+    if method is not None and task != "solve":
+        raise ProblemError(f"method = {method!r}: only a task = 'solve' study has a method")
+    if method is not None:
+        from .nlp.transcription import check_memory
+
+        check_memory(problem, method, f"method = {method!r}")
+    for name, flag in (("sensitivities", sensitivities), ("reuse", reuse),
+                       ("progress", progress)):
+        if not isinstance(flag, bool):
+            raise ProblemError(f"{name} = {show(flag)}: must be True or False")
+    if scheduler is not None and workers != 1:
+        raise ProblemError(f"workers = {show(workers)} with a scheduler: the cluster's workers "
+                           "run the cases; leave workers at 1")
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ProblemError(f"workers = {show(workers)}: must be a positive integer")
     if (workers > 1 or timeout is not None) and scheduler is None and not may_start_processes():
@@ -934,13 +969,26 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         from .nlp.optimize import default_method
 
         method = default_method(problem)
+    if store is not None:
+        store = _store_path(store)
     cases = design_cases(vary, design, n, seed)
+    named = {}
     for path in vary:
         get_path(problem, path)
-    for path, spec in vary.items():  # every listed value valid on its own
-        if not isinstance(spec, DISTRIBUTIONS):
-            for v in _values(path, spec):
+        same = named.setdefault(_where(_parse_path(path)), path)
+        if same != path:
+            raise ProblemError(f"vary: {path!r} and {same!r} name the same input; give it once")
+        if task == "simulate" and _parse_path(path)[0] == "limits":
+            raise ProblemError(f"vary[{path!r}]: limits do not act on a simulated flight "
+                               "(it flies its guidance open loop); vary them in a solve study")
+    for path, spec in vary.items():  # every listed value, every distribution's support
+        for v in _support(spec) if isinstance(spec, DISTRIBUTIONS) else _values(path, spec):
+            try:
                 set_path(problem, path, v)
+            except ProblemError as e:
+                if not isinstance(spec, DISTRIBUTIONS):
+                    raise
+                raise ProblemError(f"vary[{path!r}] = {spec!r} reaches {v:g}: {e}") from None
     inputs = tuple(vary)
     outputs = (SOLVE_OUTPUTS if task == "solve" else SIMULATE_OUTPUTS if task == "simulate"
                else ())
@@ -1000,6 +1048,20 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
     return StudyResult(ordered, inputs, seconds, len(cases) - len(kept),
                        task if isinstance(task, str) else getattr(task, "__name__", "task"),
                        None if store is None else str(store))
+
+
+def _store_path(store):
+    """The store's path, checked: a ``.csv`` file name in a folder that exists."""
+    path = Path(store)
+    if path.suffix.lower() != ".csv":
+        raise ProblemError(f"store = {str(path)!r}: the store is a CSV file; give a name "
+                           "ending in .csv")
+    if path.is_dir():
+        raise ProblemError(f"store = {str(path)!r} is a directory; give a .csv file")
+    if not path.parent.is_dir():
+        raise ProblemError(f"store = {str(path)!r}: the folder {str(path.parent)!r} does not "
+                           "exist")
+    return path
 
 
 # ---------------------------------------------------------------- study files
@@ -1073,6 +1135,11 @@ def load_study(name_or_path):
     method = _study_method(data.get("method"), bad, problem) if task == "solve" else None
     if data.get("method") is not None and task != "solve":
         raise bad("method", "only a task = 'solve' study has a method")
+    for key in ("name", "description"):
+        if key in data and not isinstance(data[key], str):
+            raise bad(key, f"{show(data[key])}: must be a string")
+    if design == "grid" and "seed" in data:
+        raise bad("seed", f"{show(data['seed'])}: a grid draws nothing; leave seed out")
     vary = data["vary"]
     if not isinstance(vary, dict) or not vary:
         raise bad("vary", f"{show(vary)}: give a [vary] table of 'path' = [values] or "
@@ -1081,6 +1148,11 @@ def load_study(name_or_path):
     for key, spec in vary.items():
         name = f"vary.{_toml_key(key)}"
         try:
+            if isinstance(spec, dict) and "dist" not in spec and "." not in key:
+                raise ProblemError(
+                    f"{show(spec)} is a table, not a distribution: quote a dotted path, "
+                    f'"{key}.{next(iter(spec), "field")}" = [...] (unquoted, TOML splits it '
+                    "at the dots)")
             get_path(problem, key)
             if isinstance(spec, dict):
                 built[key] = _distribution(spec)
@@ -1121,7 +1193,7 @@ def _distribution(spec):
 
 def _study_method(spec, bad, problem):
     from .nlp.optimize import default_method
-    from .nlp.transcription import METHOD_KINDS, transcription
+    from .nlp.transcription import METHOD_KINDS, check_memory, transcription
 
     if spec is None:
         return None
@@ -1133,11 +1205,16 @@ def _study_method(spec, bad, problem):
     kind = spec.get("kind", default_method(problem).name)  # as the command line's --method
     if kind not in METHOD_KINDS:
         raise bad("method.kind", f"{show(kind)}: must be one of {', '.join(METHOD_KINDS)}")
+    if "degree" in spec and kind != "lgr":
+        raise bad("method.degree", f"{show(spec['degree'])}: only kind = 'lgr' (Radau "
+                  f"segments) has a degree; kind = {kind!r} has none")
     nodes = spec.get("nodes")
     if nodes is not None and (isinstance(nodes, bool) or not isinstance(nodes, int)
                               or nodes < 1):
         raise bad("method.nodes", f"{show(nodes)}: must be a positive integer")
     try:
-        return transcription(kind, nodes, spec.get("degree", 4))
+        method = transcription(kind, nodes, spec.get("degree", 4))
+        check_memory(problem, method, f"{show(spec)}")
     except ProblemError as e:
         raise bad("method", str(e)) from None
+    return method

@@ -308,8 +308,7 @@ def test_a_store_keeps_only_the_same_studys_rows(ascent200, tmp_path):
     heavier = set_path(ascent200, "vehicle.payload_mass", 100.0)
     for kwargs, words in [({"task": counting}, "test_study.echo there, test_study.counting here"),
                           ({"problem": heavier}, "problem"),
-                          ({"vary": {Q: [1.0, 2.0], THRUST: [1.9e6]}}, "inputs"),
-                          ({"task": "simulate"}, "task")]:
+                          ({"vary": {Q: [1.0, 2.0], THRUST: [1.9e6]}}, "inputs")]:
         with pytest.raises(ProblemError, match="another study's") as e:
             study(**{"problem": ascent200, "vary": vary, "task": echo, "store": store,
                      **kwargs})
@@ -330,10 +329,26 @@ def test_study_arguments_are_checked(ascent200):
     for kwargs, words in [({"task": "fly"}, "task = 'fly'"), ({"workers": 0}, "workers"),
                           ({"timeout": -1}, "timeout"), ({"vary": {}}, "vary"),
                           ({"vary": {"limits.q": [1.0]}}, "unknown field 'q'"),
-                          ({"vary": {Q: [-1.0]}}, "max_dynamic_pressure = -1")]:
+                          ({"vary": {Q: [-1.0]}}, "max_dynamic_pressure = -1"),
+                          ({"vary": {Q: Uniform(-100.0, -50.0)}, "design": "lhs", "n": 2},
+                           "reaches -100: limits.max_dynamic_pressure = -100"),
+                          ({"vary": {THRUST: [1.9e6], "vehicle.stages[00].thrust_vac": [2e6]}},
+                           "name the same input"),
+                          ({"vary": {Q: [1.0]}, "task": "simulate"}, "limits do not act"),
+                          ({"seed": 7}, "a grid draws nothing"),
+                          ({"design": "lhs", "n": 10**11}, "at most 1,000,000 cases"),
+                          ({"method": "hs", "task": "solve"}, "method = 'hs'"),
+                          ({"method": HermiteSimpson(20)}, "only a task = 'solve'"),
+                          ({"method": HermiteSimpson(100000), "task": "solve"}, "GiB"),
+                          ({"sensitivities": "no"}, "sensitivities = 'no'"),
+                          ({"scheduler": "tcp://localhost:1", "workers": 2}, "with a scheduler"),
+                          ({"store": "table.json"}, "ending in .csv"),
+                          ({"store": "/nonexistent/t.csv"}, "does not exist")]:
         kw = {"vary": {Q: [1.0]}, "task": echo, **kwargs}
         with pytest.raises(ProblemError, match=words.replace("(", r"\(")):
             study(ascent200, **kw)
+    with pytest.raises(ProblemError, match="give a Problem"):
+        study("ascent200", {Q: [1.0]}, task=echo)
 
 
 # ---------------------------------------------------------------- study files and the CLI
@@ -371,6 +386,14 @@ def test_cli_sweep_of_the_bundled_study(capsys, tmp_path):
      '"limits.max_dynamic_pressure" = [1.0]\n', ["key method.nodes"]),
     ('problem = "ascent200"\nworkers = 3\n[vary]\n"limits.max_dynamic_pressure" = [1.0]\n',
      ["key workers", "allowed keys"]),
+    ('problem = "ascent200"\n[vary]\nlimits.max_dynamic_pressure = [1.0]\n',
+     ["key vary.limits", '"limits.max_dynamic_pressure" = [...]']),
+    ('problem = "ascent200"\nseed = 7\n[vary]\n"limits.max_dynamic_pressure" = [1.0]\n',
+     ["key seed", "a grid draws nothing"]),
+    ('problem = "ascent200"\nname = 5\n[vary]\n"limits.max_dynamic_pressure" = [1.0]\n',
+     ["key name", "must be a string"]),
+    ('problem = "ascent200"\nmethod = {kind = "hs", nodes = 20, degree = 7}\n[vary]\n'
+     '"limits.max_dynamic_pressure" = [1.0]\n', ["key method.degree", "only kind = 'lgr'"]),
     ('problem = "ascent200"\n', ["missing key 'vary'"]),
     ('problem = "ascent200"\n[vary\n', ["not valid TOML"]),
 ])

@@ -416,3 +416,30 @@ def transcription(kind, nodes=None, degree=4):
     if kind == "trapezoidal":
         return Trapezoidal(nodes or 400)
     return Radau(nodes or 8, degree)
+
+
+#: About this many bytes per collocation node and state or control of an NLP (CasADi's
+#: graph, the Hessian and IPOPT's factorization; measured: 0.46 GB for two_stage on
+#: Trapezoidal(6000), 1.3 GB by this estimate).
+BYTES_PER_NODE_VARIABLE = 3_000
+
+
+def check_memory(problem, method, what):
+    """Refuse (ProblemError naming ``what``, e.g. ``"--nodes 100000"``) a mesh whose NLP
+    would need more than half this machine's memory, with the estimate."""
+    import os
+
+    from ..models.binding import model_for
+
+    model = model_for(problem)
+    phases = len(problem.vehicle.stages) * 2 + 1
+    nodes = len(method.state_tau) + len(method.control_tau)
+    need = BYTES_PER_NODE_VARIABLE * nodes * (model.nx + model.nu) * phases
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return
+    if need > 0.5 * have:
+        raise ProblemError(f"{what}: the NLP would need about {need / 2**30:.0f} GiB of "
+                           f"memory, this machine has {have / 2**30:.0f} GiB; use fewer nodes "
+                           "(the mesh is refined where needed anyway)")
