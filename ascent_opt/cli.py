@@ -234,6 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="FILE.csv", type=Path,
                    help="the store: each finished case is appended as it finishes; running "
                    "again with the same file runs only the cases not in it")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="with --out: also run again the stored cases that failed (their new "
+                   "rows are appended and replace them)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON document: the study, its summary and every row")
     p.add_argument("--progress", action="store_true",
@@ -587,13 +590,16 @@ def _cmd_sweep(args) -> int:
         raise _BadInput(f"--workers {args.workers}: must be a positive integer")
     if args.timeout is not None and not (args.timeout > 0 and math.isfinite(args.timeout)):
         raise _BadInput(f"--timeout {args.timeout:g}: must be a positive number of seconds")
+    if args.retry_failed and args.out is None:
+        raise _BadInput("--retry-failed needs --out FILE.csv, the store of the earlier run")
     if args.sensitivities and spec["task"] != "solve":
         raise _BadInput(f"--sensitivities needs a solve study; {spec['name']} has task = "
                         f"{spec['task']!r}")
     result = study(spec["problem"], spec["vary"], spec["design"], spec["n"], spec["seed"],
                    spec["task"], spec["method"], workers=args.workers, timeout=args.timeout,
                    store=args.out, progress=args.progress, sensitivities=args.sensitivities,
-                   scheduler=args.scheduler, reuse=not args.no_reuse)
+                   scheduler=args.scheduler, reuse=not args.no_reuse,
+                   retry_failed=args.retry_failed)
     if args.plot is not None:
         from .plotting import study_figure
 

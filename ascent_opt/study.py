@@ -883,7 +883,7 @@ class _Progress:
 def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed: int = 0,
           task="solve", method=None, workers: int = 1, timeout: float | None = None,
           store=None, progress: bool = False, sensitivities: bool = False, scheduler=None,
-          reuse: bool = True) -> "StudyResult":
+          reuse: bool = True, retry_failed: bool = False) -> "StudyResult":
     """Run ``problem`` once per case of a design and return the table (:class:`StudyResult`).
 
     Parameters
@@ -929,6 +929,9 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         give the same table; it equals the rebuilt solve's to its accuracy (the shared
         solves converge to IPOPT tol 1e-10). About 3x the cases per second of a
         dispersion (``benchmarks/bench_reuse.py``). ``False``: every case built afresh.
+    retry_failed : bool
+        With ``store``: the stored cases that failed are run again (their new rows are
+        appended to the store and replace them); by default every stored case is kept.
     """
     from .nlp.transcription import Transcription
     from .problem import Problem
@@ -949,7 +952,7 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
 
         check_memory(problem, method, f"method = {method!r}")
     for name, flag in (("sensitivities", sensitivities), ("reuse", reuse),
-                       ("progress", progress)):
+                       ("progress", progress), ("retry_failed", retry_failed)):
         if not isinstance(flag, bool):
             raise ProblemError(f"{name} = {show(flag)}: must be True or False")
     if scheduler is not None and workers != 1:
@@ -1006,6 +1009,8 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
     if store is not None:
         sink = _Store(store, columns, study_key(problem, task, method, sensitivities, inputs))
         kept = sink.kept(cases, inputs)
+        if retry_failed:
+            kept = {k: row for k, row in kept.items() if row.get("success")}
     rows = dict(kept)
     bar = _Progress(len(cases), len(kept), progress)
 

@@ -83,6 +83,12 @@ def counting(problem):
     return echo(problem)
 
 
+def flaky(problem):
+    """Fails the case at q = $STUDY_FAIL_AT (a transient fault), else echoes."""
+    q = problem.limits.max_dynamic_pressure
+    return {**echo(problem), "success": str(q) != os.environ.get("STUDY_FAIL_AT")}
+
+
 # ---------------------------------------------------------------- paths
 
 
@@ -595,3 +601,19 @@ def test_study_plots_show_the_succeeded_cases_and_any_input():
     flown = plot_study(rows(grid, [{"final_speed": v, "success": True} for v in range(4)],
                             task="simulate"))
     assert flown.get_title() == "final speed over the study"
+
+
+def test_retry_failed_runs_the_stored_failures_again(ascent200, tmp_path, monkeypatch):
+    store = tmp_path / "store.csv"
+    vary = {Q: [1.0, 2.0, 3.0]}
+    monkeypatch.setenv("STUDY_FAIL_AT", "2.0")
+    first = study(ascent200, vary, task=flaky, store=store)
+    assert [r["success"] for r in first.rows] == [True, False, True]
+    monkeypatch.delenv("STUDY_FAIL_AT")
+    kept = study(ascent200, vary, task=flaky, store=store)
+    assert kept.summary()["ran"] == 0 and not kept.rows[1]["success"]
+    retried = study(ascent200, vary, task=flaky, store=store, retry_failed=True)
+    assert retried.summary()["ran"] == 1 and all(r["success"] for r in retried.rows)
+    again = study(ascent200, vary, task=flaky, store=store)  # the new row replaced it
+    assert again.summary()["ran"] == 0 and all(r["success"] for r in again.rows)
+    assert main(["sweep", "ascent200_q_tw", "--retry-failed"]) == 2
