@@ -110,14 +110,18 @@ def floor(problems, opts, loop, t_loop, workers):
     from ascent_opt.simulation import batch as batch_module
     from ascent_opt.simulation import simulate as simulate_module
 
-    inside = [0.0]
-    runs = batch_module._runs
+    inside = [0.0, 0]  # seconds, depth (a failed chunk's flights are retried one by one
+    runs = batch_module._runs  # through the same function: time the outermost call only)
 
     def timed(fn, reqs):
+        inside[1] += 1
         t = time.perf_counter()
-        out = runs(fn, reqs)
-        inside[0] += time.perf_counter() - t
-        return out
+        try:
+            return runs(fn, reqs)
+        finally:
+            inside[1] -= 1
+            if inside[1] == 0:
+                inside[0] += time.perf_counter() - t
 
     batch_module._runs = timed
     try:

@@ -217,7 +217,8 @@ class SolverCache:
               guess=None):
         """Solve ``problem`` on a shared NLP: a :class:`Reused`, or None when it cannot be
         shared (a frozen cache without its structure) or did not converge (solve it
-        afresh). ``guess``: the case's guess (a Trajectory or None)."""
+        afresh). ``guess``: the case's guess (None, or a trajectory cut into its phases:
+        :func:`ascent_opt.nlp.assembly.guess`)."""
         t0 = time.perf_counter()
         trim = trim_sensitive(problem, objective, targets)
         folded = problem if trim else self.fold(problem)
