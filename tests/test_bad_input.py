@@ -137,6 +137,8 @@ DICT_CASES = [
      r"stop_altitude = -10 m is not above the start altitude 0 m"),
     ("stop nan", {"stop_altitude": math.nan}, r"stop_altitude = nan: must be a finite number"),
     ("stop a string", {"stop_altitude": "high"}, r"stop_altitude = 'high': must be a number"),
+    ("tilted at rest", {"initial.speed": 0.0, "initial.flight_path_angle": 70.0},
+     r"initial\.flight_path_angle = 70 deg with initial\.speed = 0 m/s: on the 'flat' model"),
     ("negative initial altitude", {"initial.altitude": -1.0},
      r"initial\.altitude = -1 m: must be zero or positive"),
     # 4. pitch-over bounds that are not a pair
