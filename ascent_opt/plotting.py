@@ -1327,8 +1327,7 @@ def study_figure(result, output=None, figsize=None):
         if rated:
             percent = {p: 0.01 * abs(_succeeded_mean(result, p)) for p in result.inputs}
             plot_sensitivities(result, ax=axes[1], scale=percent)
-            axes[1].set_xlabel(f"{_column_label(output or _default_output(result))} change "
-                               "per 1 % of the input")
+            axes[1].set_xlabel("objective change per 1 % of the input")
     return axes
 
 

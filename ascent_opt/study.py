@@ -50,6 +50,7 @@ runs only the cases not in it and returns the full table.
 import csv
 import dataclasses
 import hashlib
+import io
 import itertools
 import math
 import multiprocessing
@@ -258,10 +259,45 @@ class TruncatedNormal:
 DISTRIBUTIONS = (Uniform, Normal, TruncatedNormal)
 
 
-def _support(dist):
-    """The values a study checks a distribution by: its bounds (uniform, truncated), or
-    its mean (normal, unbounded)."""
-    return (dist.mean,) if isinstance(dist, Normal) else (dist.lo, dist.hi)
+def _check_vary(problem, vary, task, cases):
+    """The varied paths name fields of ``problem``, each input once, none a limit of a
+    simulate study (limits do not act on a flight), and their values are valid
+    (:func:`_check_values`)."""
+    named = {}
+    for path in vary:
+        get_path(problem, path)
+        same = named.setdefault(_where(_parse_path(path)), path)
+        if same != path:
+            raise ProblemError(f"vary: {path!r} and {same!r} name the same input; give it once")
+        if task == "simulate" and _parse_path(path)[0] == "limits":
+            raise ProblemError(f"vary[{path!r}]: limits do not act on a simulated flight "
+                               "(it flies its guidance open loop); vary them in a solve study")
+    _check_values(problem, vary, cases)
+
+
+def _check_values(problem, vary, cases):
+    """Every listed value, and every distribution's median, valid in the problem: alone,
+    or else in the first case of the design that has it (inputs that are valid only
+    together, such as a tilted start and a speed); the error of the value alone otherwise.
+    A drawn value that is invalid makes its case an invalid row."""
+    for path, spec in vary.items():
+        dist = isinstance(spec, DISTRIBUTIONS)
+        for v in (spec.ppf(0.5),) if dist else _values(path, spec):
+            try:
+                set_path(problem, path, v)
+            except ProblemError as e:
+                first = next((c for c in cases if dist or c[path] == v), None)
+                try:
+                    if first is None:
+                        raise
+                    case = problem
+                    for p, value in {**first, path: v}.items():
+                        case = set_path(case, p, value)
+                except ProblemError:
+                    if not dist:
+                        raise e from None
+                    raise ProblemError(f"vary[{path!r}] = {spec!r}: its median {v:g} is "
+                                       f"invalid: {e}") from None
 
 
 def _open(u):
@@ -675,15 +711,21 @@ class _Store:
         if not self.path.exists():
             return
         with open(self.path, newline="", encoding="utf-8") as f:
-            lines = list(csv.reader(f))
+            text = f.read()
+        if text and not text.endswith("\n"):  # its last row cut off while being written
+            text, self.dirty = text[: text.rfind("\n") + 1], True
+        lines = list(csv.reader(io.StringIO(text, newline="")))
         if not lines:
             return
         self.header, body = lines[0], lines[1:]
-        if "case" not in self.header or "study" not in self.header:
+        if "case" not in self.header:
             raise ProblemError(f"store {str(self.path)!r}: not a study table (its header has "
-                               "no 'case' and 'study' columns); use another store file")
-        if body and len(body[-1]) < len(self.header):  # cut off while being written
-            body, self.dirty = body[:-1], True
+                               "no 'case' column); use another store file")
+        if "study" not in self.header:
+            raise ProblemError(f"store {str(self.path)!r}: its rows carry no study key (a "
+                               "table written by StudyResult.to_csv, or by a version before "
+                               "study keys), so they cannot be matched to this study; use "
+                               "another store file")
         for i, cells in enumerate(body, start=2):
             if len(cells) != len(self.header):
                 raise ProblemError(f"store {str(self.path)!r}, line {i}: {len(cells)} cells "
@@ -742,7 +784,7 @@ def study_key(problem, task, method, sensitivities, inputs):
     method, sensitivities, varied paths and a digest of the problem (every number of it)."""
     from .nlp.reuse import structure
 
-    digest = hashlib.sha256(repr(structure(problem, blank=())).encode()).hexdigest()[:16]
+    digest = hashlib.sha256(repr(structure(problem, blank=None)).encode()).hexdigest()[:16]
     name = task if isinstance(task, str) else (
         f"{getattr(task, '__module__', '?')}.{getattr(task, '__qualname__', 'task')}")
     return "; ".join([f"task={name}", f"method={method!r}",
@@ -955,6 +997,8 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
                        ("progress", progress), ("retry_failed", retry_failed)):
         if not isinstance(flag, bool):
             raise ProblemError(f"{name} = {show(flag)}: must be True or False")
+    if retry_failed and store is None:
+        raise ProblemError("retry_failed = True needs a store (the earlier run's table)")
     if scheduler is not None and workers != 1:
         raise ProblemError(f"workers = {show(workers)} with a scheduler: the cluster's workers "
                            "run the cases; leave workers at 1")
@@ -975,23 +1019,7 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
     if store is not None:
         store = _store_path(store)
     cases = design_cases(vary, design, n, seed)
-    named = {}
-    for path in vary:
-        get_path(problem, path)
-        same = named.setdefault(_where(_parse_path(path)), path)
-        if same != path:
-            raise ProblemError(f"vary: {path!r} and {same!r} name the same input; give it once")
-        if task == "simulate" and _parse_path(path)[0] == "limits":
-            raise ProblemError(f"vary[{path!r}]: limits do not act on a simulated flight "
-                               "(it flies its guidance open loop); vary them in a solve study")
-    for path, spec in vary.items():  # every listed value, every distribution's support
-        for v in _support(spec) if isinstance(spec, DISTRIBUTIONS) else _values(path, spec):
-            try:
-                set_path(problem, path, v)
-            except ProblemError as e:
-                if not isinstance(spec, DISTRIBUTIONS):
-                    raise
-                raise ProblemError(f"vary[{path!r}] = {spec!r} reaches {v:g}: {e}") from None
+    _check_vary(problem, vary, task, cases)
     inputs = tuple(vary)
     outputs = (SOLVE_OUTPUTS if task == "solve" else SIMULATE_OUTPUTS if task == "simulate"
                else ())
@@ -1143,7 +1171,7 @@ def load_study(name_or_path):
     for key in ("name", "description"):
         if key in data and not isinstance(data[key], str):
             raise bad(key, f"{show(data[key])}: must be a string")
-    if design == "grid" and "seed" in data:
+    if design == "grid" and data.get("seed", 0) != 0:
         raise bad("seed", f"{show(data['seed'])}: a grid draws nothing; leave seed out")
     vary = data["vary"]
     if not isinstance(vary, dict) or not vary:
@@ -1159,20 +1187,19 @@ def load_study(name_or_path):
                     f'"{key}.{next(iter(spec), "field")}" = [...] (unquoted, TOML splits it '
                     "at the dots)")
             get_path(problem, key)
-            if isinstance(spec, dict):
-                built[key] = _distribution(spec)
-            else:
-                built[key] = _values(key, spec)
-                for v in built[key]:
-                    set_path(problem, key, v)
+            built[key] = _distribution(spec) if isinstance(spec, dict) else _values(key, spec)
         except ProblemError as e:
             raise bad(name, str(e)) from None
     try:
-        design_cases(built, design, data.get("n"), data.get("seed", 0))
+        cases = design_cases(built, design, data.get("n"), data.get("seed", 0))
     except ProblemError as e:
         key = ("seed" if str(e).startswith("seed") else "n" if str(e).startswith("n ")
                else "vary")
         raise bad(key, str(e)) from None
+    try:
+        _check_vary(problem, built, task, cases)
+    except ProblemError as e:
+        raise bad("vary", str(e)) from None
     return {"problem": problem, "vary": built, "design": design, "n": data.get("n"),
             "seed": data.get("seed", 0), "task": task, "method": method,
             "name": str(data.get("name", path.stem)),

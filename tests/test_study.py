@@ -312,8 +312,11 @@ def test_a_store_keeps_only_the_same_studys_rows(ascent200, tmp_path):
     text = store.read_text()
     assert text.splitlines()[0].split(",").count("success") == 1
     heavier = set_path(ascent200, "vehicle.payload_mass", 100.0)
+    drag = set_path(ascent200, "vehicle.stages[0].drag_coefficient", 0.31)  # a model parameter
     for kwargs, words in [({"task": counting}, "test_study.echo there, test_study.counting here"),
-                          ({"problem": heavier}, "problem"),
+                          ({"problem": heavier}, "problem"), ({"problem": drag}, "problem"),
+                          ({"problem": set_path(ascent200, "limits.max_axial_load_factor", 4.0)},
+                           "problem"),
                           ({"vary": {Q: [1.0, 2.0], THRUST: [1.9e6]}}, "inputs")]:
         with pytest.raises(ProblemError, match="another study's") as e:
             study(**{"problem": ascent200, "vary": vary, "task": echo, "store": store,
@@ -325,10 +328,29 @@ def test_a_store_keeps_only_the_same_studys_rows(ascent200, tmp_path):
     with pytest.raises(ProblemError, match="not a study table"):
         study(ascent200, vary, task=echo, store=other)
     assert other.read_text() == "time,altitude\n0,1\n"
-    store.write_text(text[: text.rindex(",")])  # the last row cut off mid-line
-    again = study(ascent200, vary, task=echo, store=store)
-    assert again.summary()["ran"] == 1 and [r["q"] for r in again.rows] == [1.0, 2.0]
-    assert [r["case"] for r in read_table(store)] == [0, 1]
+    full = tmp_path / "full.csv"
+    full.write_text(text)
+    for cut in (text.rindex(","), len(text) - 10):  # the last row cut off mid-line
+        store.write_text(text[:cut])
+        again = study(ascent200, vary, task=echo, store=store)
+        assert again.summary()["ran"] == 1 and [r["q"] for r in again.rows] == [1.0, 2.0]
+        assert untimed(read_table(store)) == untimed(read_table(full))
+    keyless = tmp_path / "to_csv.csv"
+    again.to_csv(keyless)
+    with pytest.raises(ProblemError, match="carry no study key"):
+        study(ascent200, vary, task=echo, store=keyless)
+
+
+def test_inputs_valid_only_together_and_distributions_drawn_inside_are_accepted():
+    """A value is checked alone, else in the first case that has it (a tilted start is
+    valid only with a speed); a distribution by its median (its bounds are never drawn)."""
+    two_stage = load_problem("two_stage")  # starts at rest, vertical
+    vary = {"initial.speed": [10.0, 20.0], "initial.flight_path_angle": [85.0, 90.0]}
+    assert len(study(two_stage, vary, task=echo).rows) == 4
+    with pytest.raises(ProblemError, match="flight_path_angle = 85 deg with initial.speed = 0"):
+        study(two_stage, {"initial.flight_path_angle": [85.0, 90.0]}, task=echo)
+    lhs = {Q: Uniform(0.0, 5e4), "vehicle.stages[0].isp_vac": TruncatedNormal(300, 5, 0, 400)}
+    assert len(study(two_stage, lhs, "lhs", n=3, task=echo).rows) == 3
 
 
 def test_study_arguments_are_checked(ascent200):
@@ -337,7 +359,7 @@ def test_study_arguments_are_checked(ascent200):
                           ({"vary": {"limits.q": [1.0]}}, "unknown field 'q'"),
                           ({"vary": {Q: [-1.0]}}, "max_dynamic_pressure = -1"),
                           ({"vary": {Q: Uniform(-100.0, -50.0)}, "design": "lhs", "n": 2},
-                           "reaches -100: limits.max_dynamic_pressure = -100"),
+                           "its median -75 is invalid: limits.max_dynamic_pressure = -75"),
                           ({"vary": {THRUST: [1.9e6], "vehicle.stages[00].thrust_vac": [2e6]}},
                            "name the same input"),
                           ({"vary": {Q: [1.0]}, "task": "simulate"}, "limits do not act"),

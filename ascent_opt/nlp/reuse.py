@@ -301,14 +301,18 @@ def trim_sensitive(problem, objective=None, targets=None):
 def structure(problem, blank=STAGE_PARAMETERS):
     """The problem as nested tuples with its parametric numbers blanked (the stage inputs
     ``blank`` and a constant drag coefficient; the values of the path limits in force,
-    which only say that they are):
-    equal for problems one parametric NLP serves."""
+    which only say that they are): equal for problems one parametric NLP serves.
+    ``blank=None``: nothing blanked, every number of the problem kept."""
+    exact = blank is None
+
     def freeze(obj, path=()):
         if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
             out = [type(obj).__name__]
             for f in dataclasses.fields(obj):
                 v = getattr(obj, f.name)
-                if type(obj).__name__ == "Stage" and f.name in blank:
+                if exact:
+                    pass
+                elif type(obj).__name__ == "Stage" and f.name in blank:
                     v = None
                 elif (type(obj).__name__ == "Stage" and f.name == "drag_coefficient"
                       and np.isscalar(v)):
