@@ -410,15 +410,17 @@ class Problem:
 
     def _check_start(self):
         """The stop altitude lies above the start (the flat model's initial altitude, the pad);
-        a flight from rest on a model that divides by the speed starts vertical."""
+        a flight from rest on a model that divides by the speed starts vertical or on a
+        tower."""
         ini = self.initial
         if (dynamics.model_class(self.model).singular_at_rest and ini.speed == 0
-                and ini.flight_path_angle < 90.0):
+                and ini.flight_path_angle < 90.0 and ini.tower is None):
             raise ProblemError(
                 f"initial.flight_path_angle = {ini.flight_path_angle:g} deg with initial.speed "
                 f"= 0 m/s: on the {self.model!r} model (gamma' = ... / V) a flight from rest "
                 "starts vertical, 90 deg (it rises, then pitches over by the guidance's "
-                "kick); give 90 deg, or a speed to start a tilted flight")
+                "kick), or tilted on a tower (initial.tower_speed or tower_height); give "
+                "90 deg, a tower, or a speed to start a tilted flight")
         start, where = ((self.site.altitude, "site.altitude") if self._orbital
                         else (self.initial.altitude, "initial.altitude"))
         if self.stop_altitude is not None:

@@ -462,3 +462,24 @@ def test_a_given_guidance_is_flown_as_the_problems_own():
         given, own = simulate(p, low), simulate(p.replace(guidance=low))
         np.testing.assert_array_equal(given["altitude"], own["altitude"])
         assert given.message == own.message
+
+
+def test_a_tilted_tower_start_keeps_its_tilt_through_the_kick():
+    """From rest on a tower tilted 86 deg: the rise holds 86 deg and the kick (3.5 deg from
+    vertical) does not pitch the flight up to 86.5 deg; tilted 88 deg, it pitches over to
+    86.5 deg as from the vertical."""
+    import dataclasses
+
+    from ascent_opt import load_problem
+
+    base = load_problem("two_stage")
+    kicked = 90.0 - base.guidance.pitchover_angle
+    for tilt in (86.0, 88.0):
+        tilted = base.replace(initial=dataclasses.replace(base.initial, flight_path_angle=tilt,
+                                                          tower_speed=30.0))
+        tr = simulate(tilted)
+        assert tr.success
+        gamma = np.degrees(tr["gamma"])
+        assert np.max(gamma) == pytest.approx(tilt, abs=1e-9)
+        turn = np.asarray(tr.phase) == tr.phase_names.index("gravity_turn")
+        assert gamma[turn][0] == pytest.approx(min(tilt, kicked), abs=1e-9)

@@ -276,9 +276,10 @@ class FlatModel(Model):
         return float(problem.initial.speed), 0.0
 
     def pitch_over(self, problem, x, angle_deg):
-        """State after the kick: the flight-path angle ``angle_deg`` from vertical."""
+        """State after the kick: the flight-path angle ``angle_deg`` from vertical (a rise
+        held tilted lower than that, on a tower, keeps its angle: a kick never pitches up)."""
         x = np.array(x, dtype=float)
-        x[1] = math.radians(90.0 - angle_deg)
+        x[1] = min(x[1], math.radians(90.0 - angle_deg))
         return x
 
     def starts_at_rest(self, problem):
