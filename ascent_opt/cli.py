@@ -499,7 +499,11 @@ def _cmd_loads(args) -> int:
     _check_outputs(args, source)
     require_airframe(problem)  # before a solve
     winds = None if args.winds is None else load_wind_cases(args.winds)
+    outcome = {}
     if args.simulate:
+        if args.method is not None or args.nodes is not None:
+            raise _BadInput("--method and --nodes pick the solve's mesh; --simulate flies the "
+                            "guidance program without a solve: give one or the other")
         nominal, origin, verified = simulate(problem), "guidance program", True
         if not nominal.success:  # a flight that fails: no loads to judge
             _error(f"the guidance program's flight fails ({nominal.message}); fix the "
@@ -515,8 +519,10 @@ def _cmd_loads(args) -> int:
                    "--simulate")
             return EXIT_FAILED
         nominal, origin = sol.resimulation, f"optimum ({sol.outcome})"
+        outcome = {"outcome": sol.outcome, "reasons": list(sol.verdict.reasons)}
     report = wind_loads(problem, nominal, winds)
-    doc = {"source": str(source), "nominal_from": origin, **report.summary()}
+    doc = {"source": str(source), "nominal_from": origin, **report.summary(), **outcome}
+    doc["success"] = report.flyable and verified  # an unverified optimum is no success
     if args.out is not None:
         write_atomic(args.out, _dumps(doc) + "\n")
     if args.plot is not None:
@@ -524,8 +530,11 @@ def _cmd_loads(args) -> int:
 
         _save_figure(loads_dashboard(report, title=f"{problem.name}: {report.verdict}"),
                      args.plot)
-    _print_report(args, doc, f"{problem.name}: attitude program of the {origin}\n"
-                  + report.table())
+    text = f"{problem.name}: attitude program of the {origin}\n" + report.table()
+    if not verified:
+        text += (f"\nnot verified ({sol.verdict.text()}): these are the loads of an "
+                 "unverified optimum")
+    _print_report(args, doc, text)
     return EXIT_OK if report.flyable and verified else EXIT_FAILED
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from .models import aero
 from .models.dynamics import model_class
 from .models.moments import moment_function, trim_angle
-from .models.winds import DesignWind, design_cases
+from .models.winds import DesignWind, MeasuredWind, design_cases
 from .simulation.simulate import simulate
 from .simulation.trajectory import Trajectory
 from .simulation.windcases import fly_attitude_program
@@ -120,9 +120,18 @@ class LoadsReport:
     #                          limits.max_gimbal_angle (inf: none given)
 
     @property
+    def loop_stable(self):
+        """The attitude loop's closed-loop poles in the left half-plane at max q and in the
+        worst case, and its gust response finite."""
+        poles = np.concatenate([np.atleast_1d(self.poles_max_q),
+                                np.atleast_1d(self.poles_worst)])
+        return bool(np.all(np.real(poles) < 0) and np.all(np.isfinite(self.gust["delta"])))
+
+    @property
     def flyable(self):
-        """Every case trimmable and the budget's total within the gimbal range."""
-        return (all(c.trimmable for c in self.cases + self.steady_cases)
+        """Every case trimmable, the attitude loop stable and the budget's total within the
+        gimbal range."""
+        return (all(c.trimmable for c in self.cases + self.steady_cases) and self.loop_stable
                 and self.budget.total <= self.max_gimbal_angle)
 
     @property
@@ -132,13 +141,19 @@ class LoadsReport:
         untrimmed = [c.name for c in self.cases + self.steady_cases if not c.trimmable]
         if untrimmed:
             return f"NOT flyable: the engine cannot trim the {untrimmed[0]}"
+        if not self.loop_stable:
+            worst = max(np.concatenate([np.atleast_1d(self.poles_max_q),
+                                        np.atleast_1d(self.poles_worst)]), key=np.real)
+            return (f"NOT flyable: the attitude loop delta = {self.loop.Kp:.3g} alpha + "
+                    f"{self.loop.Kd:.3g} alpha' is unstable (pole {np.real(worst):+.3f} 1/s)")
+        calm = "" if self.cases else " (calm air alone: no wind cases)"
         if not math.isfinite(self.max_gimbal_angle):
             return (f"budget {total:.2f} deg (no gimbal range given: set the airframe's "
-                    "gimbal_range)")
+                    f"gimbal_range){calm}")
         gimbal = f"the {self.max_gimbal_angle:g} deg gimbal"
         if self.flyable:
-            return f"flyable: budget {total:.2f} deg within {gimbal}"
-        return f"NOT flyable: budget {total:.2f} deg exceeds {gimbal}"
+            return f"flyable: budget {total:.2f} deg within {gimbal}{calm}"
+        return f"NOT flyable: budget {total:.2f} deg exceeds {gimbal}{calm}"
 
     def table(self):
         """The report as text: cases, stability, attitude loop, budget, verdict."""
@@ -238,11 +253,25 @@ def wind_loads(problem, nominal: Trajectory | None = None, winds=None,
         (:meth:`AttitudeLoop.placed`).
     """
     require_airframe(problem)
+    if nominal is not None and not isinstance(nominal, Trajectory):
+        raise ProblemError(f"nominal = {type(nominal).__name__}: give a Trajectory "
+                           "(simulate(problem), or a solution's resimulation)")
+    if loop is not None and not isinstance(loop, AttitudeLoop):
+        raise ProblemError(f"loop = {loop!r}: give an AttitudeLoop(Kp, Kd) or None")
     nominal = simulate(problem) if nominal is None else nominal
     if not nominal.success:
         raise ValueError(f"the nominal flight failed ({nominal.message}): fly a trajectory "
                          "that succeeds first")
+    if any(k >= len(problem.vehicle.stages) for k in nominal.phase_stages):
+        raise ProblemError(f"nominal flies stages {sorted(set(nominal.phase_stages))}; problem "
+                           f"{problem.name!r} has {len(problem.vehicle.stages)}: fly the "
+                           "nominal of this problem")
+    if isinstance(winds, (DesignWind, MeasuredWind)):
+        raise ProblemError(f"winds = {winds!r}: give a sequence of winds, [wind] for one")
     winds = tuple(design_cases() if winds is None else winds)
+    if not all(isinstance(w, (DesignWind, MeasuredWind)) for w in winds):
+        raise ProblemError(f"winds = {winds!r}: give a sequence of DesignWind or MeasuredWind "
+                           "(default: design_cases(); empty: the nominal in calm air alone)")
     nom = _loads(problem, "nominal", nominal, problem.atmosphere, None)
     cases = tuple(_case(problem, nominal, w) for w in winds)
     steady = tuple(_case(problem, nominal, w.steady()) for w in winds
@@ -252,11 +281,17 @@ def wind_loads(problem, nominal: Trajectory | None = None, winds=None,
     s = nom.series
     stab = verdict(s["time"], s["dynamic_pressure"], s["static_margin"], s["M_alpha"],
                    s["M_alpha_dot"], s["M_delta"], s["inertia"])
-    at_max_q = _instant(nom, int(np.nanargmax(np.where(np.isfinite(s["M_alpha"]),
-                                                       s["dynamic_pressure"], np.nan))))
+    powered = np.isfinite(s["M_alpha"]) & (np.asarray(s["thrust"]) > 0)
+    if not powered.any():
+        raise ProblemError(f"problem {problem.name!r}: no powered flight of a stage with "
+                           "airframe data: the attitude loop has nothing to steer with")
+    at_max_q = _instant(nom, int(np.nanargmax(np.where(powered, s["dynamic_pressure"],
+                                                       np.nan))))
     loop = AttitudeLoop.placed(at_max_q) if loop is None else loop
     worst = max(cases, key=lambda c: np.nanmax(np.abs(c["q_alpha"])), default=nom)
-    at_worst = _instant(worst, int(np.nanargmax(np.abs(worst["q_alpha"]))))
+    steered = np.isfinite(worst["M_alpha"]) & (np.asarray(worst["thrust"]) > 0)
+    at_worst = _instant(worst, int(np.nanargmax(np.where(steered, np.abs(worst["q_alpha"]),
+                                                         np.nan))))
     gust = _gust_response(problem, loop, cases)
     budget = _budget(problem, nom, steady_set, gust, winds)
     return LoadsReport(problem, nom, cases, steady, stab, loop, loop.poles(at_max_q),
@@ -339,7 +374,10 @@ def _gust_response(problem, loop, cases):
     h = np.interp(time, c["time"], c["altitude"])
     v = np.interp(time, c["time"], c["air_speed"])
     gust_alpha = np.arctan2(c.wind.gust_only(h), v)
-    error, delta = loop.gust_response(_instant(c, k), time, gust_alpha)
+    try:
+        error, delta = loop.gust_response(_instant(c, k), time, gust_alpha)
+    except RuntimeError:  # the integration diverged: an unstable loop
+        error = delta = np.full_like(time, np.inf)
     return {"time": time, "error": error, "delta": delta, "case": c.name,
             "gust_alpha": gust_alpha}
 
@@ -351,7 +389,7 @@ def _pitch_program(nom):
     worst = 0.0
     for i in range(len(fl.phase_names)):
         idx = np.flatnonzero(fl.phase == i)
-        idx = idx[np.isfinite(s["M_delta"][idx])]
+        idx = idx[np.isfinite(s["M_delta"][idx]) & (s["M_delta"][idx] < 0)]  # powered
         t = s["time"][idx]
         if len(idx) < 3 or t[-1] - t[0] < 4.0:
             continue
@@ -373,17 +411,17 @@ def _budget(problem, nom, steady, gust, winds):
     k = int(np.nanargmax(np.abs(case["trim"]))) if math.isfinite(trim) else 0
     stage = case.flight.phase_stages[int(case.flight.phase[k])]
     af = problem.vehicle.stages[stage].airframe
-    ratio = math.sin(trim) if math.isfinite(trim) else 1.0
+    ratio = math.sin(trim) if math.isfinite(trim) and case.trimmable else 1.0
     shortfall = min(ratio / max(1.0 - af.thrust_dispersion, 1e-9), 1.0)
     arm = -case["M_delta"][k] / case["thrust"][k]
     dispersions = (math.degrees(math.asin(shortfall) - math.asin(min(ratio, 1.0)))
                    + math.degrees(math.asin(min(af.cg_offset / arm, 1.0))))
-    percentiles = [w.percentile for w in winds if isinstance(w, DesignWind)]
+    percentile = getattr(case.wind, "percentile", None)  # of the case that sets item 1
     return TVCBudget(
         steady_winds=math.degrees(math.asin(min(ratio, 1.0))),  # 90: the engine cannot trim
         gusts=math.degrees(float(np.max(np.abs(gust["delta"])))),
         thrust_misalignment=af.thrust_misalignment,
         thrust_and_weights=dispersions,
         pitch_program=_pitch_program(nom),
-        steady_percentile=max(percentiles) if percentiles else 0.0,
+        steady_percentile=percentile or 0.0,
     )

@@ -102,6 +102,13 @@ class AttitudeLoop:
     Kp: float
     Kd: float
 
+    def __post_init__(self):
+        from .validation import finite
+
+        for name in ("Kp", "Kd"):
+            object.__setattr__(self, name, finite(f"AttitudeLoop.{name}", getattr(self, name),
+                                                  "rad/rad" if name == "Kp" else "s"))
+
     @classmethod
     def placed(cls, at: Instant, natural_frequency=NATURAL_FREQUENCY, damping=DAMPING_RATIO):
         """The gains that put the closed-loop poles at ``at`` on

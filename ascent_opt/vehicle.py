@@ -85,6 +85,12 @@ class Stage:
         in_range(f"{p}.min_throttle", self.min_throttle, 0.0, 1.0)
         non_negative(f"{p}.coast_after", self.coast_after, "s")
         check_airframe(f"{p}.airframe", self.airframe)
+        if (self.airframe is not None and self.airframe.normal_force_slope is None
+                and self.lift_curve_slope == 0):
+            raise ProblemError(
+                f"{p}: airframe data with lift_curve_slope = 0 and no "
+                "airframe.normal_force_slope: the moments about the cg need a normal-force "
+                "slope; give one of them")
         plain_numbers(self, ("dry_mass", "propellant_mass", "thrust_vac", "isp_vac", "thrust_sl",
                              "reference_area", "lift_curve_slope", "min_throttle", "coast_after"))
 

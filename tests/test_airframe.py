@@ -79,10 +79,18 @@ def test_linear_cg_and_inertia_smooth_tables_and_margin():
 
 
 def test_stage_carries_an_airframe_and_stays_hashable():
-    s = stage(airframe=airframe())
+    s = stage(airframe=airframe(), lift_curve_slope=3.0)
     assert s.airframe == airframe() and stage().airframe is None
     hash(s)
     assert pickle.loads(pickle.dumps(s)) == s
+
+
+def test_an_airframe_needs_a_normal_force_slope():
+    """The moments about the cg need C_N_alpha: the stage's lift-curve slope or the
+    airframe's own table; with neither the static margin would be that of no force."""
+    with pytest.raises(ProblemError, match="lift_curve_slope = 0 and no airframe.normal_force"):
+        stage(airframe=airframe())
+    assert stage(airframe=airframe(normal_force_slope=2.5)).airframe.normal_force_slope
 
 
 # ---------------------------------------------------------------- refused input

@@ -70,6 +70,7 @@ def test_loads_with_a_wind_file(capsys, tmp_path):
     (["lecture_gravity_drag"], "has no airframe data"),
     (["two_stage", "--out", "x.csv"], "must end in .json"),
     (["two_stage", "--winds", "no_such_file.toml"], "no_such_file.toml"),
+    (["two_stage", "--nodes", "5"], "--method and --nodes pick the solve's mesh"),
 ])
 def test_loads_bad_input_is_one_line(capsys, argv, message):
     status, out, err = run(capsys, "loads", *argv, "--simulate")
@@ -83,3 +84,13 @@ def test_loads_of_a_flight_that_fails_is_a_failure_not_bad_input(capsys):
     assert status == 1 and not out
     assert err.startswith("ascent-opt: error: the guidance program's flight fails (ground")
     assert err.count("\n") == 1
+
+
+def test_loads_of_an_unverified_optimum_are_no_success(capsys):
+    """A one-interval trapezoidal mesh cannot be refined to a verified optimum: its loads
+    are reported, with success false, the outcome and the reasons, and exit 1."""
+    status, out, _ = run(capsys, "loads", "two_stage", "--method", "trapezoidal", "--nodes",
+                         "1", "--json")
+    doc = strict_json(out)
+    assert status == 1 and doc["success"] is False and doc["outcome"] != "verified"
+    assert doc["reasons"] and doc["nominal_from"] == f"optimum ({doc['outcome']})"

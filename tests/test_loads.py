@@ -3,6 +3,7 @@ stability): the issue's closed forms and the bundled vehicles."""
 
 import dataclasses as dc
 import math
+import re
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from ascent_opt.problem import Guidance, Limits, Problem, load_problem
 from ascent_opt.simulation.simulate import simulate
 from ascent_opt.simulation.windcases import fly_attitude_program
 from ascent_opt.stability import AttitudeLoop, Instant
+from ascent_opt.validation import ProblemError
 from ascent_opt.vehicle import Stage, Vehicle
 
 AIRFRAME = Airframe(reference_length=2.0, center_of_pressure=9.0, cg_full=6.0, cg_empty=7.0,
@@ -263,3 +265,34 @@ def test_the_pitch_program_item_is_the_attitude_the_guidance_flies_in_wind(name)
         np.testing.assert_allclose(
             flight["pitch"], np.arcsin(np.sum(u * r, axis=0) / np.linalg.norm(r, axis=0)),
             atol=1e-6)  # arcsin itself loses digits next to 90 deg
+
+
+def test_an_unstable_attitude_loop_is_not_flyable_and_arguments_are_checked():
+    """Gains that leave a closed-loop pole in the right half-plane make the vehicle NOT
+    flyable, whatever the budget; bad arguments are refused by name."""
+    problem = vertical()
+    report = wind_loads(problem, winds=[], loop=AttitudeLoop(0.0, 0.0))
+    assert max(np.real(report.poles_max_q)) > 0 and not report.loop_stable
+    assert not report.flyable and "attitude loop" in report.verdict
+    assert "unstable" in report.verdict
+    calm = wind_loads(problem, winds=[])
+    assert calm.loop_stable and "calm air alone" in calm.verdict
+    for kwargs, words in [({"winds": DesignWind()}, "[wind] for one"),
+                          ({"winds": ["head"]}, "DesignWind or MeasuredWind"),
+                          ({"loop": (1.0, 1.0)}, "AttitudeLoop(Kp, Kd)"),
+                          ({"nominal": "flight"}, "give a Trajectory")]:
+        with pytest.raises(ProblemError, match=re.escape(words)):
+            wind_loads(problem, **kwargs)
+    with pytest.raises(ProblemError, match="AttitudeLoop.Kp = nan"):
+        AttitudeLoop(math.nan, 1.0)
+
+
+def test_loads_of_an_upper_stage_airframe_are_placed_where_it_burns():
+    """Airframe data on the second stage alone: the loop is placed at that stage's max q
+    under thrust (the first stage's coast has no control moment)."""
+    base = load_problem("two_stage")
+    lower, upper = base.vehicle.stages
+    moved = base.replace(vehicle=dc.replace(base.vehicle, stages=(
+        dc.replace(lower, airframe=None), dc.replace(upper, airframe=lower.airframe))))
+    report = wind_loads(moved)
+    assert report.loop_stable and np.all(np.isfinite(report.poles_worst))
