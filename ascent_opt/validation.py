@@ -75,11 +75,12 @@ def table_rows(field, value, columns, unit_names):
 
     ``unit_names`` describes one row for the message, e.g. ``"[time s, pitch deg]"``."""
     rows = []
-    for r in sequence(field, value, f"{unit_names} rows"):
+    for i, r in enumerate(sequence(field, value, f"{unit_names} rows")):
         if not _is_row(r) or len(r) != columns:
             raise ProblemError(f"{field} = {show(value)}: rows must be {unit_names} "
                                f"({columns} numbers); {show(r)} is not")
-        rows.append(tuple(finite(field, v) for v in (r.tolist() if hasattr(r, "tolist") else r)))
+        rows.append(tuple(finite(f"{field}[{i}]", v)
+                          for v in (r.tolist() if hasattr(r, "tolist") else r)))
     return tuple(rows)
 
 

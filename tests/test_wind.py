@@ -82,5 +82,5 @@ def test_bad_wind_rows_are_refused():
         Atmosphere(wind=((1e3, 1.0, 0.0), (0.0, 2.0, 0.0)))
     with pytest.raises(ProblemError, match=r"rows must be \[altitude m, east m/s, north m/s\]"):
         Atmosphere(wind=((0.0, 1.0),))
-    with pytest.raises(ProblemError, match="atmosphere.wind = nan"):
+    with pytest.raises(ProblemError, match=r"atmosphere.wind\[0\] = nan"):
         Atmosphere(wind=((0.0, float("nan"), 0.0),))

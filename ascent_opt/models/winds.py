@@ -277,6 +277,8 @@ def design_cases(**design_fields) -> tuple["DesignWind", ...]:
 
 def _csv_table(file, where):
     columns = ("altitude_m", "east_m_s", "north_m_s")
+    if file.is_dir():
+        raise ProblemError(f"{where}: file = {show(str(file))} is a directory, not a CSV file")
     if not file.is_file():
         raise ProblemError(f"{where}: file = {show(str(file))} does not exist")
     with open(file, newline="") as stream:
@@ -286,8 +288,13 @@ def _csv_table(file, where):
             raise ProblemError(f"{where}: {file.name} has columns {show(header)}; the header "
                                f"row must name {', '.join(columns)}")
         reader.fieldnames = header
-        return tuple(tuple(_number(f"{where}: {file.name} line {reader.line_num} {c}", row[c])
-                           for c in columns) for row in reader)
+        rows = []
+        for row in reader:
+            line = f"{where}: {file.name} line {reader.line_num}"
+            if None in row:  # cells beyond the header's three
+                raise ProblemError(f"{line}: {3 + len(row[None])} cells under a header of 3")
+            rows.append(tuple(_number(f"{line} {c}", row[c]) for c in columns))
+        return tuple(rows)
 
 
 def _number(field, cell):
