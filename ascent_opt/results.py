@@ -406,17 +406,27 @@ def save_result(obj, path: str | os.PathLike, problem=None, source=None) -> Path
 
 def write_atomic(path, text):
     """Write ``text`` to ``path`` through a temporary file in the same directory and a
-    rename, so ``path`` holds either its old content or all of the new, never a part."""
+    rename, so ``path`` holds either its old content or all of the new, never a part; the
+    file gets the permissions of a newly created one (0666 less the umask), as ``open``
+    gives, not the temporary file's 0600."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def _umask():
+    """The process's umask (read by setting it, then restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 # ---------------------------------------------------------------- loading

@@ -281,3 +281,23 @@ def test_cli_out_csv(tmp_path, capsys, flight):
     assert loaded.problem == problem and loaded.source.endswith("two_stage.toml")
     assert main(["simulate", "two_stage", "--out", str(tmp_path / "run.txt")]) == 2
     assert "must end in .json or .csv" in capsys.readouterr().err
+
+
+def test_a_written_file_has_the_permissions_of_a_new_file(tmp_path):
+    """Written through a temporary file and a rename, a result file still gets 0666 less
+    the umask (a temporary file is 0600), also when it replaces one."""
+    import os
+    import stat
+
+    from ascent_opt.results import write_atomic
+
+    old = os.umask(0o022)
+    try:
+        path = tmp_path / "out.json"
+        write_atomic(path, "{}")
+        assert stat.S_IMODE(path.stat().st_mode) == 0o644
+        os.umask(0o077)
+        write_atomic(path, "{}")
+        assert stat.S_IMODE(path.stat().st_mode) == 0o600
+    finally:
+        os.umask(old)
