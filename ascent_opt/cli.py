@@ -344,14 +344,21 @@ def _cmd_solve(args) -> int:
     method = _method(args, problem)
     if args.mesh_tolerance is not None and not args.mesh_tolerance > 0:
         raise _BadInput(f"--mesh-tolerance {args.mesh_tolerance}: must be positive")
+    if args.mesh_tolerance is not None and args.no_refine:
+        raise _BadInput("--mesh-tolerance refines the mesh until it is met; --no-refine "
+                        "solves on the given mesh alone: give one or the other")
     sol = solve(problem, method, args.steering, log_file=args.log, progress=args.progress,
                 mesh_tolerance=args.mesh_tolerance, ipopt=_ipopt(args),
                 refine=not args.no_refine)
     doc = result_document(problem, sol, source)
-    if args.sensitivities and sol.converged:
+    if args.sensitivities:
         from .sensitivity import sensitivities
 
-        doc["sensitivities"] = sensitivities(sol)
+        doc["sensitivities"] = sensitivities(sol) if sol.converged else None
+    unwritten = (args.out is not None and args.out.suffix.lower() == ".csv"
+                 and sol.resimulation is None)
+    if unwritten:  # a failed solve has no flown trajectory: report it, write no table
+        args.out = None
     _write_out(args.out, doc, sol if sol.resimulation is not None else None, problem, source)
     if args.plot is not None:
         from .plotting import dashboard
@@ -359,10 +366,13 @@ def _cmd_solve(args) -> int:
         state = "verified" if sol.success else f"{sol.outcome.upper()}: {sol.status}"
         fig = dashboard(sol, losses=True, title=f"{problem.name} ({state})")
         _save_figure(fig, args.plot)
-    if args.json:
-        print(_dumps(doc))
-    else:
-        print(format_solution(doc))
+    text = format_solution(doc)
+    if args.sensitivities and not sol.converged:
+        text += "\nsensitivities: none (the solve did not converge)"
+    _print_report(args, doc, text)
+    if unwritten:
+        _error("--out: no CSV written, the solve produced no re-flight to tabulate (use a "
+               ".json file for its report)")
     return EXIT_OK if sol.success else EXIT_FAILED
 
 

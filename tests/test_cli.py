@@ -338,3 +338,17 @@ def test_dimensional_text_has_display_units(capsys):
     status, out, _ = run(capsys, "simulate", "two_stage")
     assert status == 0 and "nondimensional" not in out
     assert " km" in out and " kPa" in out and " m/s" in out and " deg" in out
+
+
+def test_a_failed_solve_with_a_csv_out_reports_and_fails(tmp_path, capsys):
+    """A failed solve has no re-flight to tabulate: the report is printed, no CSV is
+    written, one line says so, and the exit status is the solve's (1), not bad input; the
+    most violated constraints carry units (angles in degrees, residuals marked scaled)."""
+    out = tmp_path / "failed.csv"
+    status, text, err = run(capsys, "solve", "ascent200", "--max-iter", "0", "--out", str(out))
+    assert status == 1 and not out.exists()
+    assert "FAILED" in text and "no CSV written" in err and err.count("\n") == 1
+    assert "target.flight_path_angle by" in text and " deg" in text and "(scaled)" in text
+    assert " rad" not in text
+    status, _, err = run(capsys, "solve", "ascent200", "--no-refine", "--mesh-tolerance", "1e-6")
+    assert status == 2 and "give one or the other" in err

@@ -488,12 +488,14 @@ class _Assembly:
         model, scale, ph, x_last = self.model, self.scale, phase.plan, phase.X[:, -1]
         if ph.ends_at_pitchover:
             iV = model.index("V")
-            self.C.add("pitch-over speed", (x_last[iV] - self.v_po) / scale[iV], 0.0, 0.0)
+            self.C.add("pitch-over speed", (x_last[iV] - self.v_po) / scale[iV], 0.0, 0.0,
+                       scale=float(scale[iV]), unit="m/s")
         if ph.ends_at:
             kind, value = ph.ends_at
             reached = model.speed_altitude(x_last)[0 if kind == "speed" else 1]
             self.C.add(f"tower clearance ({kind})", (reached - value) / max(abs(value), 1.0),
-                       0.0, 0.0)
+                       0.0, 0.0, scale=max(abs(value), 1.0),
+                       unit="m/s" if kind == "speed" else "m")
         if ph.end_mass is not None:
             im = model.index("m")
             self.C.add(f"burn-out mass ({ph.name})", (x_last[im] - ph.end_mass) / scale[im],

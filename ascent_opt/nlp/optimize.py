@@ -560,9 +560,17 @@ def _diagnose(built, g, z):
             where = ""
         amount = np.max(viol) * block.scale
         out.append((amount / max(block.scale, 1e-300),
-                    f"{name} by {amount:.3g} {block.unit}{where}".replace("  ", " ")))
+                    f"{name} by {_amount(amount, block.unit)}{where}"))
     out.sort(key=lambda a: -a[0])
     return tuple(msg for _, msg in out[:5])
+
+
+def _amount(value, unit):
+    """A constraint violation as text with its unit: radians in degrees, a residual
+    without a physical unit marked as scaled."""
+    if unit == "rad":
+        return f"{math.degrees(value):.3g} deg"
+    return f"{value:.3g} {unit}" if unit else f"{value:.3g} (scaled)"
 
 
 def _elastic_diagnosis(problem, method, steering, opts, targets=None):
@@ -592,8 +600,8 @@ def _elastic_diagnosis(problem, method, steering, opts, targets=None):
             tt = np.asarray(ca.Function("t", [built.nlp["x"]], [block.times])(z)).ravel()
             if k.size:
                 where = f" between t = {tt[k[0]]:.1f} s and {tt[k[-1]]:.1f} s"
-        found.append((excess, f"{block.name} by {excess * block.scale:.3g} {block.unit}"
-                      f"{where}".strip()))
+        found.append((excess, f"{block.name} by {_amount(excess * block.scale, block.unit)}"
+                      f"{where}"))
     found.sort(key=lambda a: -a[0])
     return tuple(msg for _, msg in found)
 
