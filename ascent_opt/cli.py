@@ -290,7 +290,8 @@ def _ipopt_arguments(p):
     p.add_argument("--max-iter", type=int, default=None, metavar="N",
                    help="stop IPOPT after N iterations (default 3000); a solve that stops "
                    "there counts as failed")
-    p.add_argument("--log", metavar="FILE", type=Path, help="write IPOPT's log to FILE")
+    p.add_argument("--log", metavar="FILE", type=Path,
+                   help="write IPOPT's log of every solve pass to FILE (replaced)")
     p.add_argument("--progress", action="store_true",
                    help="print each IPOPT iteration (objective, infeasibility) on stderr")
 
@@ -347,6 +348,7 @@ def _cmd_solve(args) -> int:
     if args.mesh_tolerance is not None and args.no_refine:
         raise _BadInput("--mesh-tolerance refines the mesh until it is met; --no-refine "
                         "solves on the given mesh alone: give one or the other")
+    _new_log(args.log)
     sol = solve(problem, method, args.steering, log_file=args.log, progress=args.progress,
                 mesh_tolerance=args.mesh_tolerance, ipopt=_ipopt(args),
                 refine=not args.no_refine)
@@ -447,6 +449,7 @@ def _cmd_compare(args) -> int:
     problem, source = _load(args.problem)
     _check_outputs(args, source)
     method = _method(args, problem)
+    _new_log(args.log)
     result = compare(problem, tuple(args.pitchover) if args.pitchover else None, method,
                      log_file=args.log, ipopt=_ipopt(args), progress=args.progress)
     doc = comparison_document(result, source)
@@ -659,6 +662,28 @@ def _check_suffix(path, suffix, flag):
                         + " or ".join(allowed))
 
 
+def _limit_lines(limits):
+    """The path limits in force against a flight: peak as a share of the limit, EXCEEDED
+    where it is above (an open-loop flight is not held to them)."""
+    if not limits:
+        return []
+    lines = ["", "path limits (peak / limit)"]
+    for name, p in limits.items():
+        over = p["excess"] > 0
+        lines.append(f"  {name:<24} {100.0 * (1.0 + p['excess']):7.1f} %"
+                     + (f"  EXCEEDED at t = {p['time']:.1f} s" if over else ""))
+    return lines
+
+
+def _new_log(path):
+    """Empty the ``--log`` file: the solves append their passes to it."""
+    if path is not None:
+        try:
+            path.write_text("")
+        except OSError as e:
+            raise _BadInput(f"--log {str(path)!r}: cannot be written ({e.strerror})") from None
+
+
 def _write_out(path, doc, obj, problem, source):
     """``--out``: the JSON document (.json) or the result's time series (.csv)."""
     if path is None:
@@ -798,6 +823,7 @@ def format_summary(doc):
           if doc.get("has_air", True) else ["in vacuum: no dynamic pressure, no drag"]),
         f"max load factor      {_shown(doc, 'max_load_factor', '10.2f')}  at t = "
         f"{_shown(doc, 'max_load_factor_time', '.1f')}",
+        *_limit_lines(doc.get("path_limits") or {}),
         "",
         f"velocity budget ({_unit(doc, 'losses')})",
         f"  ideal (rocket)     {budget(lo['ideal'])}",

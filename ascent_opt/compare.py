@@ -40,7 +40,7 @@ from .problem import Guidance, Problem, parse_objective, to_dict
 from .results import SUMMARY_SERIES, objective_unit, surface_units
 from .simulation.losses import LossBudget
 from .simulation.simulate import simulate
-from .validation import ProblemError
+from .validation import ProblemError, show
 from .vehicle import Stage, Vehicle
 
 FREE = "free steering"
@@ -65,6 +65,7 @@ class ComparisonRow:
     success: bool
     outcome: str  # verified, inaccurate, failed (ascent_opt.nlp.verify)
     status: str
+    reasons: str  # what the verdict names ("; "-separated): the misses, or the failure
     objective: float
     final_mass: float
     final_speed: float
@@ -91,7 +92,7 @@ class ComparisonRow:
         _, n_axial, _ = _peak(sol, "load_factor_axial")
         s = sol.summary()
         return cls(label, sol.steering, bool(sol.success), sol.outcome, sol.status,
-                   float(sol.objective),
+                   "; ".join(sol.verdict.reasons), float(sol.objective),
                    float(s["final_mass"]), float(s["final_speed"]), float(s["final_time"]),
                    float(s["final_altitude"]), math.degrees(s["final_flight_path_angle"]),
                    sol.losses.as_dict(), q, t_q, h_q, n, t_n, h_n, n_axial,
@@ -396,6 +397,13 @@ def compare(problem: Problem, hand_picked: Guidance | tuple | None = None, metho
         ``rows`` in the order free steering, best gravity turn, hand-picked;
         ``success`` only if every candidate is verified.
     """
+    if not isinstance(problem, Problem):
+        raise ProblemError(f"problem = {show(problem)}: give a Problem (load_problem(name or "
+                           "path) reads one)")
+    if not model_for(problem).gravity_turn:
+        raise ProblemError(f"problem {problem.name!r} has model = {problem.model!r}: compare "
+                           "sets free steering beside gravity turns, which only the 'flat' "
+                           "model flies; solve it with steering = 'free' instead")
     pinned = hand_picked_problem(problem, hand_picked) if hand_picked is not None else None
     solutions = [solve(free_steering_problem(problem), method, "free", **solve_options),
                  best_gravity_turn(problem, method, pitchover_starts, **solve_options)]

@@ -44,8 +44,9 @@ def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
             f"the horizontal is its control); this problem has model = {problem.model!r}")
     if not model.gravity_turn and steering not in ("free", "linear_tangent"):
         raise ProblemError(
-            f"steering = {steering!r}: on the round Earth the optimizer chooses the thrust "
-            "direction at every node; use steering = 'free'")
+            f"steering = {steering!r}: on the {problem.model!r} model the optimizer chooses "
+            "the thrust direction at every node (gravity turns are the 'flat' model's); use "
+            "steering = 'free'")
     vertical_start = model.gravity_turn and ini.flight_path_angle >= 90.0 - 1e-9
     phases = []
     steered = steering in ("free", "linear_tangent")

@@ -263,7 +263,7 @@ class Target:
 
     def __post_init__(self):
         self._check_orbit()
-        for name, check, unit in (("altitude", finite, "m"), ("speed", non_negative, "m/s"),
+        for name, check, unit in (("altitude", non_negative, "m"), ("speed", non_negative, "m/s"),
                                   ("flight_path_angle", _angle, "deg"), ("vx", finite, "m/s"),
                                   ("vy", finite, "m/s"), ("final_time", positive, "s"),
                                   ("final_mass", positive, "kg")):

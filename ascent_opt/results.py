@@ -161,8 +161,10 @@ def _split(obj, need_flight=True):
 
     if isinstance(obj, Solution):
         if obj.resimulation is None and need_flight:
-            raise ValueError("this Solution has no re-flight to save: solve with "
-                             "resimulate=True (the default)")
+            why = ("it did not converge" if not obj.converged
+                   else "it was solved with resimulate=False")
+            raise ValueError(f"this Solution has no re-flight to save ({why}); save it as a "
+                             ".json file, which holds its report")
         return "solution", obj.resimulation, obj, obj.problem
     if isinstance(obj, Trajectory):
         return "trajectory", obj, None, getattr(obj, "problem", None)
@@ -395,10 +397,15 @@ def save_result(obj, path: str | os.PathLike, problem=None, source=None) -> Path
     See :func:`result_document` for the content; ``problem`` (a Trajectory's problem) is
     saved for provenance.
     """
+    from .problem import Problem
+    from .validation import ProblemError
+
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".json", ".csv"):
         raise ValueError(f"save_result: {str(path)!r} must end in .json or .csv")
+    if problem is not None and not isinstance(problem, Problem):
+        raise ProblemError(f"save_result: problem = {problem!r}: give the Problem (or None)")
     doc = result_document(obj, problem, source)
     write_atomic(path, dumps(doc) + "\n" if suffix == ".json" else _csv_text(doc))
     return path

@@ -13,6 +13,7 @@ import tomllib
 
 import pytest
 
+from ascent_opt import compare, simulate, solve
 from ascent_opt.earth import Earth, LaunchSite
 from ascent_opt.models.atmosphere import Atmosphere
 from ascent_opt.nlp.transcription import HermiteSimpson, Radau, Trapezoidal
@@ -128,6 +129,8 @@ DICT_CASES = [
     ("pitch table of one row", {**PITCH, "guidance.pitch_table": [[5, 90]]},
      r"guidance\.pitch_table = \[\[5, 90\]\]: give at least 2 \[time s, pitch deg\] rows"),
     # 3. stop and start altitudes
+    ("target below the ground", {"target.altitude": -5.0},
+     r"target\.altitude = -5 m: must be zero or positive"),
     ("stop below the start", {"initial.altitude": 1000.0, "stop_altitude": 500.0},
      r"stop_altitude = 500 m is not above the start altitude 1000 m \(initial\.altitude\): the "
      r"flight would end at once; raise stop_altitude above 1000 m or leave it out"),
@@ -389,6 +392,15 @@ API_CASES = [
      r"limits\.max_q_alpha = '5': must be a number in Pa deg"),
     ("target bounds of 3", lambda: Target(altitude=(1.0, 2.0, 3.0)),
      r"target\.altitude = \(1\.0, 2\.0, 3\.0\): give a number or \[lower, upper\] in m"),
+    ("simulate a name", lambda: simulate("ascent200"),
+     r"problem = 'ascent200': give a Problem \(see load_problem\)"),
+    ("compare a name", lambda: compare("ascent200"), r"problem = 'ascent200': give a Problem"),
+    ("compare a round problem", lambda: compare(load_problem("delta3")),
+     r"problem 'delta3' has model = 'round': compare sets free steering beside gravity turns"),
+    ("solve negative refinements", lambda: solve(load_problem("ascent200"), max_refinements=-1),
+     r"max_refinements = -1: must be a whole number, 0 or more"),
+    ("solve refine a string", lambda: solve(load_problem("ascent200"), refine="no"),
+     r"refine = 'no': must be True or False"),
     ("throttle that cannot lift",
      lambda: Problem(vehicle=vehicle(), guidance=Guidance(throttle=0.25)),
      r"guidance\.throttle = 0\.25: lift-off thrust-to-weight at this throttle is 0\.765, the "

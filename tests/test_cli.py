@@ -352,3 +352,31 @@ def test_a_failed_solve_with_a_csv_out_reports_and_fails(tmp_path, capsys):
     assert " rad" not in text
     status, _, err = run(capsys, "solve", "ascent200", "--no-refine", "--mesh-tolerance", "1e-6")
     assert status == 2 and "give one or the other" in err
+
+
+def test_the_log_holds_every_solve_pass(tmp_path, capsys):
+    """A coarse mesh is solved again on refined ones (after a gravity-turn continuation):
+    --log keeps every IPOPT run, not the last alone, and a second run replaces the file."""
+    log = tmp_path / "ipopt.log"
+    status, text, _ = run(capsys, "solve", "ascent200", "--nodes", "10", "--log", str(log))
+    assert status == 0 and "refinements" in text
+    runs = log.read_text().count("EXIT:")
+    assert runs >= 3
+    run(capsys, "solve", "ascent200", "--nodes", "10", "--log", str(log))
+    assert log.read_text().count("EXIT:") == runs
+
+
+def test_simulate_text_marks_an_exceeded_path_limit(tmp_path, capsys):
+    """An open-loop flight is not held to the limits, but the text says which it exceeds
+    (two_stage's q peak against a 30 kPa limit) and which it keeps."""
+    from ascent_opt.problem import resolve_problem_path
+
+    path = tmp_path / "tight.toml"
+    path.write_text(resolve_problem_path("two_stage").read_text().replace(
+        "max_dynamic_pressure = 60000.0", "max_dynamic_pressure = 30000.0", 1))
+    assert load_problem(path).limits.max_dynamic_pressure == 30000.0
+    status, text, _ = run(capsys, "simulate", str(path))
+    lines = {s.split()[0]: s for s in text.splitlines() if s.startswith("  max_")}
+    assert status == 0 and "EXCEEDED" in lines["max_dynamic_pressure"]
+    assert float(lines["max_dynamic_pressure"].split()[1]) > 100.0
+    assert "EXCEEDED" not in lines["max_load_factor"]

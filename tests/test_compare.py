@@ -281,8 +281,8 @@ def test_cli_compare_json_csv_and_plot(tmp_path, capsys):
     assert totals[0] < totals[1] < totals[2]
     assert doc["source"].endswith("ascent200.toml")
     lines = out.read_text().splitlines()
-    assert lines[0].startswith("label,steering,success,outcome,status,objective [m/s],"
-                               "final_mass [kg]")
+    assert lines[0].startswith("label,steering,success,outcome,status,reasons,"
+                               "objective [m/s],final_mass [kg]")
     assert "loss_total_loss [m/s]" in lines[0] and len(lines) == 4
     # the units of compare --json in the CSV header: angles in deg, load factors in g0
     header = lines[0].split(",")
@@ -298,6 +298,7 @@ def test_cli_compare_exit_codes(tmp_path, capsys):
     doc = json.loads(capsys.readouterr().out)
     assert status == 1  # the solves failed: the document still comes, marked
     assert doc["success"] is False
+    assert all(r["reasons"] for r in doc["rows"] if not r["success"])  # what failed, named
     assert [r["status"] for r in doc["rows"]] == ["Maximum_Iterations_Exceeded"] * 2
     status = main(["compare", "ascent200", "--nodes", "20", "--max-iter", "3"])
     stdout = capsys.readouterr().out

@@ -103,7 +103,8 @@ def solve(problem: Problem, method: Transcription | tuple | None = None,
     raise_on_failure : bool
         Raise :class:`SolveError` unless the solution is verified.
     log_file : str
-        Write IPOPT's log to this file (nothing is printed on stdout).
+        Append IPOPT's log of every solve this makes (continuation, refinement passes) to
+        this file (nothing is printed on stdout).
     progress : bool or callable
         ``True`` logs each IPOPT iteration (objective, infeasibility) at INFO on the logger
         ``ascent_opt.progress`` (to stderr unless logging is configured otherwise); a
@@ -138,6 +139,13 @@ def solve(problem: Problem, method: Transcription | tuple | None = None,
     if mesh_tolerance is not None and not (isinstance(mesh_tolerance, (int, float))
                                            and mesh_tolerance > 0):
         raise ProblemError(f"mesh_tolerance = {mesh_tolerance!r}: must be a positive number")
+    for name, flag in (("refine", refine), ("resimulate", resimulate)):
+        if not isinstance(flag, bool):
+            raise ProblemError(f"{name} = {flag!r}: must be True or False")
+    if max_refinements is not None and (isinstance(max_refinements, bool) or not isinstance(
+            max_refinements, int) or max_refinements < 0):
+        raise ProblemError(f"max_refinements = {max_refinements!r}: must be a whole number, "
+                           "0 or more")
     budget = problem.verification.max_refinements if max_refinements is None else max_refinements
     kw = {"ipopt": ipopt, "log_file": log_file, "objective": objective, "targets": targets,
           "progress": progress, "reuse": _checked_reuse(reuse)}
@@ -368,7 +376,8 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
         guess = _guess_from_solution(problem, warm_start, steering)
     opts = dict(DEFAULT_IPOPT)
     if log_file:
-        opts.update({"output_file": str(log_file), "file_print_level": 5})
+        opts.update({"output_file": str(log_file), "file_print_level": 5,
+                     "file_append": "yes"})  # every pass: continuation, refinement
     opts.update(ipopt or {})
     if reuse is not None and warm_start is None and not log_file and not progress:
         shared_opts = opts if "tol" in (ipopt or {}) else {**opts, "tol": reuse.tol}

@@ -384,6 +384,10 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
           negative (the flight stops before it rather than run time backwards);
         - ``time_reversal``, ``mass_rise``: the flight is impossible (a guard).
     """
+    if not isinstance(problem, Problem):
+        from ..validation import ProblemError
+
+        raise ProblemError(f"problem = {problem!r}: give a Problem (see load_problem)")
     if guidance is not None:  # the flight is the problem's with this guidance, throughout
         problem = problem.replace(guidance=guidance)
     g = problem.guidance
