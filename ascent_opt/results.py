@@ -382,7 +382,8 @@ def _csv_text(doc):
         buf.write(f"# {key}: {json.dumps(jsonable(value), allow_nan=False)}\n")
     names = list(flight["series"])
     units = doc["units"]
-    header = ["time [s]", "phase [-]"] + [f"{n} [{units.get(n) or '-'}]" for n in names]
+    header = [f"time [{units.get('time') or 's'}]", "phase [-]"] + [
+        f"{n} [{units.get(n) or '-'}]" for n in names]  # nondimensional problems: so named
     buf.write(",".join(header) + "\n")
     data = np.column_stack([np.asarray(flight["time"], float),
                             np.asarray(flight["phase"], float)]

@@ -301,3 +301,14 @@ def test_a_written_file_has_the_permissions_of_a_new_file(tmp_path):
         assert stat.S_IMODE(path.stat().st_mode) == 0o600
     finally:
         os.umask(old)
+
+
+def test_a_nondimensional_csv_names_its_time_so(tmp_path):
+    """COPS Goddard is nondimensional: its CSV's time column says so, as its units do."""
+    from ascent_opt import load_problem, simulate
+
+    problem = load_problem("goddard_cops")
+    path = save_result(simulate(problem), tmp_path / "g.csv", problem=problem)
+    header = next(line for line in path.read_text().splitlines() if not line.startswith("#"))
+    assert header.startswith("time [nondimensional],phase [-],altitude [nondimensional]")
+    assert load_result(path).time.size > 10
