@@ -277,3 +277,16 @@ def test_a_reflight_the_integrator_cannot_fly_is_inaccurate_not_an_exception(mon
     assert sol.verdict.reasons == ("the re-flight failed: integrator failed in phase burn at "
                                    "t = 1.0 s: CV_TOO_MUCH_WORK",)
     assert sol.summary()["outcome"] == "inaccurate"
+
+
+def test_an_unmet_mesh_tolerance_is_no_verified_answer():
+    """A mesh tolerance the refinement budget cannot reach: the re-flight meets every
+    target, but the accuracy asked for is not there, so the answer is inaccurate, says so,
+    and is the pass with the smallest error estimate."""
+    sol = solve(load_problem("goddard_cops"), HermiteSimpson(10), mesh_tolerance=1e-12)
+    assert sol.converged and not sol.success and sol.outcome == "inaccurate"
+    assert any("above mesh_tolerance 1e-12" in r for r in sol.verdict.reasons)
+    errors = [h[1] for h in sol.mesh_history]
+    assert max(sol.mesh_errors) == pytest.approx(min(errors), rel=1e-12)
+    met = solve(load_problem("goddard_cops"), HermiteSimpson(10), mesh_tolerance=1e-6)
+    assert met.success and max(met.mesh_errors) <= 1e-6

@@ -8,6 +8,7 @@ refinement stops when the solution is verified, when its budget of passes is spe
 when a pass no longer reduces either the error estimate or the worst miss (stalled).
 """
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -43,28 +44,28 @@ def refine_until_verified(sol, tol, budget, solve_on):
         try:
             errors = interval_errors(sol)
         except sim.SimulationError as e:
-            return _stopped(best or sol, f"mesh refinement stopped: {e}", history)
+            return _stopped(best or sol, f"mesh refinement stopped: {e}", history, tol)
         worst_err = max(float(e.max()) for e in errors)
         history.append((_nodes(sol.method), worst_err, sol.verdict.worst()))
         sol = replace(sol, mesh_errors=tuple(float(e.max()) for e in errors))
         if sol.success and (tol is None or worst_err <= tol):
             return replace(sol, mesh_history=tuple(history),
                            refinement=f"verified after {k} refinements" if k else "")
-        if best is None or sol.verdict.worst() <= best.verdict.worst():
+        if best is None or _rank(sol, tol) <= _rank(best, tol):
             best = sol
         if k == budget:
             why = f"mesh refinement budget spent ({budget} passes, {history[-1][0]} nodes)"
-            return _stopped(best, why, history)
+            return _stopped(best, why, history, tol)
         why = _stall(history, tol is not None and sol.success)
         if why:
-            return _stopped(best, why, history)
+            return _stopped(best, why, history, tol)
         methods = tuple(m.refined(s) if len(s) else m for m, s in
                         zip(sol.method, _intervals_to_split(sol, errors, tol), strict=True))
         nxt = solve_on(sol, methods)
         if not nxt.converged:
             why = (f"mesh refinement stopped: the solve on {_nodes(methods)} nodes failed "
                    f"({nxt.status})")
-            return _stopped(best, why, history)
+            return _stopped(best, why, history, tol)
         sol = nxt
     return sol
 
@@ -90,10 +91,27 @@ def _stall(history, estimate_only):
             f"; error estimate {e:.2g})")
 
 
-def _stopped(sol, why, history):
-    """``sol`` with the reason its refinement ended, added to an unverified verdict."""
+def _rank(sol, tol):
+    """Which pass a refinement that ends unmet returns, the least first: a verified one
+    before any other; among them, with a mesh tolerance, the smallest error estimate, else
+    the smallest miss of its re-flight."""
+    return (not sol.success, max(sol.mesh_errors) if tol is not None else sol.verdict.worst())
+
+
+def _stopped(sol, why, history, tol=None):
+    """``sol`` with the reason its refinement ended, added to an unverified verdict; with
+    a mesh tolerance that ``sol`` does not meet, a verified one becomes inaccurate (the
+    accuracy asked for is not reached). ``why`` names the pass returned where it is not
+    the last."""
+    err = max(sol.mesh_errors, default=math.nan)
+    if history and _nodes(sol.method) != history[-1][0]:
+        why += (f"; the pass returned is the one on {_nodes(sol.method)} nodes "
+                f"(error estimate {err:.2g})")
     verdict = sol.verdict
-    if not sol.success and verdict is not None:
+    if verdict is not None and sol.success and tol is not None and not err <= tol:
+        verdict = replace(verdict, outcome="inaccurate", reasons=verdict.reasons + (
+            f"mesh error estimate {err:.2g} is above mesh_tolerance {tol:g}",))
+    if verdict is not None and not verdict.success:
         verdict = replace(verdict, reasons=verdict.reasons + (why,))
     return replace(sol, refinement=why, verdict=verdict, mesh_history=tuple(history))
 
