@@ -144,8 +144,9 @@ class LoadsReport:
         if not self.loop_stable:
             worst = max(np.concatenate([np.atleast_1d(self.poles_max_q),
                                         np.atleast_1d(self.poles_worst)]), key=np.real)
-            return (f"NOT flyable: the attitude loop delta = {self.loop.Kp:.3g} alpha + "
-                    f"{self.loop.Kd:.3g} alpha' is unstable (pole {np.real(worst):+.3f} 1/s)")
+            kd = f"{'-' if self.loop.Kd < 0 else '+'} {abs(self.loop.Kd):.3g}"
+            return (f"NOT flyable: the attitude loop delta = {self.loop.Kp:.3g} alpha {kd} "
+                    f"alpha' is unstable (pole {np.real(worst):+.3f} 1/s)")
         calm = "" if self.cases else " (calm air alone: no wind cases)"
         if not math.isfinite(self.max_gimbal_angle):
             return (f"budget {total:.2f} deg (no gimbal range given: set the airframe's "
@@ -157,14 +158,16 @@ class LoadsReport:
 
     def table(self):
         """The report as text: cases, stability, attitude loop, budget, verdict."""
-        head = (f"{'case':<38} {'q alpha':>9} {'t':>6} {'h':>6} {'Mach':>5} {'alpha':>6} "
+        flights = (self.nominal,) + self.cases + self.steady_cases
+        w = max([38] + [len(c.name) for c in flights])  # every case's whole name
+        head = (f"{'case':<{w}} {'q alpha':>9} {'t':>6} {'h':>6} {'Mach':>5} {'alpha':>6} "
                 f"{'n_N':>5} {'trim':>6}")
-        unit = (f"{'':<38} {'kPa deg':>9} {'s':>6} {'km':>6} {'':>5} {'deg':>6} {'g0':>5} "
+        unit = (f"{'':<{w}} {'kPa deg':>9} {'s':>6} {'km':>6} {'':>5} {'deg':>6} {'g0':>5} "
                 f"{'deg':>6}")
         lines = [head, unit]
-        for c in (self.nominal,) + self.cases + self.steady_cases:
+        for c in flights:
             d = c.summary()
-            lines.append(f"{d['name'][:38]:<38} {d['max_q_alpha'] / 1e3:9.1f} "
+            lines.append(f"{d['name']:<{w}} {d['max_q_alpha'] / 1e3:9.1f} "
                          f"{d['max_q_alpha_time']:6.1f} {d['max_q_alpha_altitude'] / 1e3:6.2f} "
                          f"{d['max_q_alpha_mach']:5.2f} {d['max_alpha']:6.2f} "
                          f"{d['max_normal_load_factor']:5.2f} {d['max_trim']:6.2f}")
@@ -177,8 +180,9 @@ class LoadsReport:
                          f"{st.worst.time_to_double:.2f} s")
         poles = ", ".join(f"{z.real:.3f}{z.imag:+.3f}j" for z in self.poles_max_q)
         worst = ", ".join(f"{z.real:.3f}{z.imag:+.3f}j" for z in self.poles_worst)
-        lines += [f"attitude loop delta = {self.loop.Kp:.3f} alpha + {self.loop.Kd:.3f} "
-                  f"alpha': poles {poles} at max q; {worst} in the {self.worst_case}"]
+        kd = f"{'-' if self.loop.Kd < 0 else '+'} {abs(self.loop.Kd):.3f}"
+        lines += [f"attitude loop delta = {self.loop.Kp:.3f} alpha {kd} alpha': poles "
+                  f"{poles} at max q; {worst} in the {self.worst_case}"]
         if self.gust["case"]:
             lines.append(f"  gust response ({self.gust['case']}): gimbal peak "
                          f"{math.degrees(np.max(np.abs(self.gust['delta']))):.3f} deg, attitude "
