@@ -236,3 +236,23 @@ def test_numpy_numbers_are_stored_as_floats():
     assert type(w.peak_speed) is float and type(w.top) is float
     with pytest.raises(ProblemError, match="azimuth = 'east'"):
         w.rows("east")
+
+
+@pytest.mark.parametrize("fields", [{"shear": 0.5}, {"top": 300000.0}])
+def test_the_rows_flown_hold_a_steep_or_tall_profile(fields):
+    """A build-up sharper than the row spacing (0.5 1/s; or 2.5 km rows under a 300 km
+    top) gets rows across the peak: the rows interpolated match the profile to 0.5 m/s
+    and keep its steepest slope to 10 %."""
+    wind = DesignWind(**fields)
+    rows = np.array(wind.rows(90.0))
+    h, v = rows[:, 0], np.hypot(rows[:, 1], rows[:, 2])
+    fine = np.linspace(0.0, wind.top, 200001)
+    assert np.max(np.abs(np.interp(fine, h, v) - wind.speed(fine))) < 0.5
+    assert np.max(np.abs(np.diff(v) / np.diff(h))) > 0.9 * wind.shear
+
+
+def test_winds_faster_than_any_jet_stream_are_refused():
+    with pytest.raises(ProblemError, match="above 200 m/s"):
+        DesignWind(peak_speed=5000.0, shear=1.0)
+    with pytest.raises(ProblemError, match=r"wind.table row at 1000 m: 2000 m/s"):
+        MeasuredWind("fast", ((0.0, 0.0, 0.0), (1000.0, 2000.0, 0.0)))

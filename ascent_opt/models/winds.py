@@ -50,6 +50,8 @@ DIRECTIONS = ("head", "tail", "cross_left", "cross_right")
 _OFFSET = {"head": 180.0, "tail": 0.0, "cross_left": -90.0, "cross_right": 90.0}  # [deg]
 _MAX_ROWS = 150
 _SPACING = 250.0  # row spacing of `DesignWind.rows` while top <= 30 km [m]
+#: The fastest wind a profile may hold [m/s]: above any jet stream measured (about 110).
+MAX_WIND_SPEED = 200.0
 
 
 def _wind_rows(field, table):
@@ -144,6 +146,10 @@ class DesignWind:
         if peak < surface:
             raise ProblemError(f"wind.peak_speed = {peak:g} m/s: must be at least "
                                f"surface_speed = {surface:g} m/s")
+        if peak + self.gust_amplitude > MAX_WIND_SPEED:
+            raise ProblemError(f"wind.peak_speed = {peak:g} m/s with gust_amplitude = "
+                               f"{self.gust_amplitude:g} m/s: above {MAX_WIND_SPEED:g} m/s, "
+                               "faster than any jet stream measured")
         if hp >= top:
             raise ProblemError(f"wind.peak_altitude = {hp:g} m: must lie below top = {top:g} m;"
                                " lower the peak or raise top")
@@ -212,12 +218,20 @@ class DesignWind:
         """``((h, east, north), ...)`` [m, m/s, m/s] for ``Atmosphere(wind=...)``.
 
         Rows every 250 m (every top / 120 if top > 30 km), at the peak, and every ``d / 16``
-        (at most that spacing) across the gust: about 140 rows at most, from 0 m to ``top``.
+        (at most that spacing) across the gust: about 140 rows at most, from 0 m to ``top``;
+        where the build-up to the peak takes less than four spacings (a steep ``shear``),
+        97 more rows across six build-up lengths either side of the peak, so the rows flown
+        hold the shear the profile has.
         """
         theta = math.radians(self.blowing_toward(azimuth))
         top, d, h0 = self.top, self.gust_thickness, self.gust_start
         spacing = max(_SPACING, top / 120.0)
         special = [0.0, self.peak_altitude, top]
+        rise = self.peak_speed - self.surface_speed
+        if rise > 0 and rise / self.shear < 4.0 * spacing:  # a build-up sharper than the rows
+            band = 6.0 * rise / self.shear
+            special += list(np.clip(np.linspace(self.peak_altitude - band,
+                                                self.peak_altitude + band, 97), 0.0, top))
         if self.gust_amplitude > 0:
             step = min(d / 16.0, spacing)
             special += list(np.linspace(h0, h0 + d, math.ceil(d / step) + 1))
@@ -251,6 +265,11 @@ class MeasuredWind:
     def __post_init__(self):
         text("wind.name", self.name)
         object.__setattr__(self, "table", _wind_rows("wind.table", self.table))
+        for h, east, north in self.table:
+            if math.hypot(east, north) > MAX_WIND_SPEED:
+                raise ProblemError(f"wind.table row at {h:g} m: {math.hypot(east, north):g} m/s, "
+                                   f"above {MAX_WIND_SPEED:g} m/s, faster than any jet stream "
+                                   "measured")
 
     def speed(self, h):
         """``|wind|`` [m/s] at altitudes h [m]: east and north interpolated linearly (held
