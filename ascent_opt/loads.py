@@ -183,6 +183,8 @@ class LoadsReport:
         kd = f"{'-' if self.loop.Kd < 0 else '+'} {abs(self.loop.Kd):.3f}"
         lines += [f"attitude loop delta = {self.loop.Kp:.3f} alpha {kd} alpha': poles "
                   f"{poles} at max q; {worst} in the {self.worst_case}"]
+        if self.gust.get("unmet"):
+            lines.append(f"  {self.gust['unmet']}")
         if self.gust["case"]:
             lines.append(f"  gust response ({self.gust['case']}): gimbal peak "
                          f"{math.degrees(np.max(np.abs(self.gust['delta']))):.3f} deg, attitude "
@@ -220,7 +222,8 @@ class LoadsReport:
                               "gust_peak_gimbal": math.degrees(float(
                                   np.max(np.abs(self.gust["delta"])))),
                               "gust_peak_attitude_error": math.degrees(float(
-                                  np.max(np.abs(self.gust["error"]))))},
+                                  np.max(np.abs(self.gust["error"])))),
+                              "gust_unmet": self.gust.get("unmet")},
             "budget": {item: value for item, value in self.budget.rows()},
         }
 
@@ -359,8 +362,19 @@ def _gust_response(problem, loop, cases):
     """The attitude loop's response to the gust of the case with the largest q alpha where
     it meets its gust (coefficients frozen there)."""
     gusty = [c for c in cases if isinstance(c.wind, DesignWind) and c.wind.gust_amplitude > 0]
+    none = {"time": np.zeros(2), "error": np.zeros(2), "delta": np.zeros(2), "case": ""}
+    met = [c for c in gusty if _meets_gust(c)]
+    if gusty and not met:  # every gust lies where no stage with airframe data flies
+        c = gusty[0]
+        flown = c["altitude"][np.isfinite(c["M_alpha"])]
+        return {**none, "unmet": (
+            f"the gusts ({c.wind.gust_start / 1e3:.1f} to "
+            f"{(c.wind.gust_start + c.wind.gust_thickness) / 1e3:.1f} km) lie outside the "
+            f"altitudes flown with airframe data ({np.min(flown) / 1e3:.1f} to "
+            f"{np.max(flown) / 1e3:.1f} km): no gust response")}
+    gusty = met
     if not gusty:
-        return {"time": np.zeros(2), "error": np.zeros(2), "delta": np.zeros(2), "case": ""}
+        return none
 
     def at_gust(c):
         mid = c.wind.gust_start + 0.5 * c.wind.gust_thickness
@@ -384,6 +398,13 @@ def _gust_response(problem, loop, cases):
         error = delta = np.full_like(time, np.inf)
     return {"time": time, "error": error, "delta": delta, "case": c.name,
             "gust_alpha": gust_alpha}
+
+
+def _meets_gust(case):
+    """Whether the case flies through its gust on a stage with airframe data."""
+    h = case["altitude"][np.isfinite(case["M_alpha"])]
+    lo, hi = case.wind.gust_start, case.wind.gust_start + case.wind.gust_thickness
+    return h.size > 0 and np.max(h) >= lo and np.min(h) <= hi
 
 
 def _pitch_program(nom):

@@ -13,7 +13,7 @@ from ascent_opt.airframe import Airframe
 from ascent_opt.loads import wind_loads
 from ascent_opt.models.atmosphere import Atmosphere
 from ascent_opt.models.moments import moment_function, trim_angle
-from ascent_opt.models.winds import DesignWind, MeasuredWind
+from ascent_opt.models.winds import DesignWind, MeasuredWind, design_cases
 from ascent_opt.problem import Guidance, Limits, Problem, load_problem
 from ascent_opt.simulation.simulate import simulate
 from ascent_opt.simulation.windcases import fly_attitude_program
@@ -296,3 +296,13 @@ def test_loads_of_an_upper_stage_airframe_are_placed_where_it_burns():
         dc.replace(lower, airframe=None), dc.replace(upper, airframe=lower.airframe))))
     report = wind_loads(moved)
     assert report.loop_stable and np.all(np.isfinite(report.poles_worst))
+
+
+def test_gusts_above_the_airframe_stages_are_said_to_be_unmet():
+    """two_stage's first stage (airframe data on it alone) burns out near 64 km: a gust at
+    80 km is never met, and the report says so instead of a silent 0."""
+    report = wind_loads(load_problem("two_stage"),
+                        winds=design_cases(gust_altitude=80000.0, top=100000.0))
+    assert report.budget.gusts == 0.0 and "no gust response" in report.table()
+    assert "lie outside the altitudes" in report.summary()["attitude_loop"]["gust_unmet"]
+    assert wind_loads(load_problem("two_stage")).summary()["attitude_loop"]["gust_unmet"] is None
