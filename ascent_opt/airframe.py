@@ -145,7 +145,12 @@ class Airframe:
             raise ProblemError(
                 f"{p}.thrust_dispersion = {dispersion:g}: must lie in [0, 1), the 3-sigma "
                 "thrust shortfall as a fraction of the thrust (0.03 for 3 %)")
-        non_negative(f"{p}.cg_offset", self.cg_offset, "m")
+        offset = non_negative(f"{p}.cg_offset", self.cg_offset, "m")
+        if offset >= cg - gimbal:
+            raise ProblemError(
+                f"{p}.cg_offset = {offset:g} m: must be less than the shortest gimbal arm, "
+                f"{cg - gimbal:g} m (from gimbal_station to the nearest cg), or no gimbal "
+                "angle trims it")
         object.__setattr__(self, "gimbal_range", angle_or_inf(f"{p}.gimbal_range",
                                                                 self.gimbal_range))
         plain_numbers(self, ("reference_length", "cg_full", "cg_empty", "inertia_full",

@@ -148,6 +148,8 @@ BAD = {
         r"thrust_dispersion = 1: must lie in \[0, 1\), the 3-sigma thrust shortfall"),
     "dispersion a bool": ({"thrust_dispersion": False}, r"thrust_dispersion = False: must be a"),
     "negative cg offset": ({"cg_offset": -0.01}, r"cg_offset = -0\.01 m: must be zero or pos"),
+    "cg offset beyond the arm": ({"cg_offset": 100.0},
+                                 r"cg_offset = 100 m: must be less than the shortest gimbal arm"),
 }
 
 
