@@ -279,6 +279,11 @@ def wind_loads(problem, nominal: Trajectory | None = None, winds=None,
     if not all(isinstance(w, (DesignWind, MeasuredWind)) for w in winds):
         raise ProblemError(f"winds = {winds!r}: give a sequence of DesignWind or MeasuredWind "
                            "(default: design_cases(); empty: the nominal in calm air alone)")
+    names = [w.name for w in winds]
+    twice = next((n for n in names if names.count(n) > 1), None)
+    if twice is not None:
+        raise ProblemError(f"winds: two cases are named {twice!r}; name each case once (the "
+                           "report names the worst case by it)")
     nom = _loads(problem, "nominal", nominal, problem.atmosphere, None)
     cases = tuple(_case(problem, nominal, w) for w in winds)
     steady = tuple(_case(problem, nominal, w.steady()) for w in winds

@@ -306,3 +306,14 @@ def test_gusts_above_the_airframe_stages_are_said_to_be_unmet():
     assert report.budget.gusts == 0.0 and "no gust response" in report.table()
     assert "lie outside the altitudes" in report.summary()["attitude_loop"]["gust_unmet"]
     assert wind_loads(load_problem("two_stage")).summary()["attitude_loop"]["gust_unmet"] is None
+
+
+def test_wind_case_names_are_each_cases_own():
+    """design_cases(name=...) names each direction; two winds of one name are refused
+    (the report names its worst case by name)."""
+    names = [w.name for w in design_cases(name="mine")]
+    assert names == ["mine, head wind", "mine, tail wind", "mine, cross left wind",
+                     "mine, cross right wind"]
+    twin = DesignWind(name="same")
+    with pytest.raises(ProblemError, match="two cases are named 'same'"):
+        wind_loads(vertical(), winds=[twin, dc.replace(twin, direction="tail")])

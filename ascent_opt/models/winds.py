@@ -285,13 +285,17 @@ class MeasuredWind:
 
 def design_cases(**design_fields) -> tuple["DesignWind", ...]:
     """The four standard load cases, head, tail, cross_left and cross_right, each a
-    `DesignWind` with the given fields (e.g. ``peak_speed=95.0, percentile=99``)."""
+    `DesignWind` with the given fields (e.g. ``peak_speed=95.0, percentile=99``); a
+    ``name`` is followed by each case's direction."""
     allowed = [f.name for f in fields(DesignWind) if f.name != "direction"]
     for key in design_fields:
         if key not in allowed:
             raise ProblemError(f"design_cases: unknown field {show(key)} (each case sets its "
                                f"own direction); allowed: {', '.join(allowed)}")
-    return tuple(DesignWind(**design_fields, direction=d) for d in DIRECTIONS)
+    name = design_fields.pop("name", "")
+    return tuple(DesignWind(**design_fields, direction=d,
+                            name=f"{name}, {d.replace('_', ' ')} wind" if name else "")
+                 for d in DIRECTIONS)
 
 
 def _csv_table(file, where):
