@@ -160,12 +160,14 @@ def solve(problem: Problem, method: Transcription | tuple | None = None,
     first = method  # with a cache: start on the mesh the structure's cases verified on
     if cache is not None and warm_start is None and refine and mesh_tolerance is None:
         first = cache.mesh_for(problem, method, steering) or method
-    sol = _solve_once(problem, first, steering, warm_start, resimulate, **kw)
-    if not sol.converged and can_continue and continuation == "auto":
+    retry = can_continue and continuation == "auto"  # a failure is diagnosed only if final
+    sol = _solve_once(problem, first, steering, warm_start, resimulate, diagnose=not retry,
+                      **kw)
+    if not sol.converged and retry:
         again = solve(problem, method, steering, continuation="always", refine=False,
                       resimulate=resimulate, **kw)
-        if again.converged:
-            sol = again
+        sol = again if again.converged else _diagnosed(
+            sol, {**DEFAULT_IPOPT, **(kw["ipopt"] or {})}, kw["targets"])
     if sol.converged and resimulate and (refine or mesh_tolerance is not None):
         sol = refine_until_verified(sol, mesh_tolerance,
                                     budget if refine else max_refinements or 6, _resolve(kw))
@@ -370,7 +372,8 @@ def _progress_logger():
 
 
 def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, log_file=None,
-                objective=None, targets=None, guess=None, progress=None, reuse=None):
+                objective=None, targets=None, guess=None, progress=None, reuse=None,
+                diagnose=True):
     t0 = time.perf_counter()
     if warm_start is not None:
         guess = _guess_from_solution(problem, warm_start, steering)
@@ -401,14 +404,14 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
         res = solver(x0=built.x0, lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg)
     solve_s = time.perf_counter() - t1
     return _finished(problem, method, steering, built, res, solver.stats(), opts, build_s,
-                     solve_s, objective, targets, resimulate, plan=plan)
+                     solve_s, objective, targets, resimulate, plan=plan, diagnose=diagnose)
 
 
 def _finished(problem, method, steering, built, res, stats, opts, build_s, solve_s, objective,
-              targets, resimulate, plan=None, p=None, parametric=None):
+              targets, resimulate, plan=None, p=None, parametric=None, diagnose=True):
     """The Solution of an IPOPT result on ``built`` (its parameters ``p`` if parametric,
-    read from a problem by ``parametric``), diagnosed if it failed, re-flown and verified if
-    asked."""
+    read from a problem by ``parametric``), diagnosed if it failed (``diagnose=False``:
+    later, by :func:`_diagnosed`, if no retry succeeds), re-flown and verified if asked."""
     if plan is None:
         plan = plan_phases(problem, steering)
     status = stats.get("return_status", "unknown")
@@ -420,10 +423,8 @@ def _finished(problem, method, steering, built, res, stats, opts, build_s, solve
         sol.raw.update(lam_p=np.asarray(res["lam_p"]).ravel(), parametric=parametric)
     sol = replace(sol, objective_function=objective, targets_function=targets)
     if not converged:
-        found = _elastic_diagnosis(problem, method, steering, opts, targets)
-        if found:
-            sol = replace(sol, diagnosis=found)
-        return replace(sol, verdict=failed(status, sol.diagnosis))
+        return _diagnosed(sol, opts, targets) if diagnose else replace(
+            sol, verdict=failed(status, sol.diagnosis))
     if not resimulate:
         return replace(sol, verdict=Verdict("unverified", ("not re-flown (resimulate=False)",)))
     return _with_resimulation(sol)
@@ -572,6 +573,15 @@ def _diagnose(built, g, z):
                     f"{name} by {_amount(amount, block.unit)}{where}"))
     out.sort(key=lambda a: -a[0])
     return tuple(msg for _, msg in out[:5])
+
+
+def _diagnosed(sol, opts, targets):
+    """A failed solve with the limits and targets that cannot hold (the least-violation
+    re-solve, :func:`_elastic_diagnosis`) in its diagnosis and verdict."""
+    found = _elastic_diagnosis(sol.problem, sol.method, sol.steering, opts, targets)
+    if found:
+        sol = replace(sol, diagnosis=found)
+    return replace(sol, verdict=failed(sol.status, sol.diagnosis))
 
 
 def _amount(value, unit):
