@@ -880,8 +880,11 @@ def _loads_history(report, ax, key, factor, ylabel, title, magnitude=False):
         ax = _new_axes(ax)
         for c, color, label in _loads_lines(report):
             v = np.asarray(c[key], dtype=float) * factor
+            odd = c is not report.nominal and report.cases.index(c) % 2 == 1
             ax.plot(c["time"], np.abs(v) if magnitude else v, color=color, label=label,
-                    lw=1.2 if c is report.nominal else None)
+                    lw=1.2 if c is report.nominal else None,
+                    ls="-." if odd else "-")  # mirrored cases (cross left and right)
+            #                                   coincide: every other case dash-dotted
         ax.set_xlabel(axis_label("time"))
         ax.set_ylabel(ylabel)
         ax.set_title(title)
@@ -998,7 +1001,7 @@ def plot_static_margin(report, ax=None):
         ax.set_ylabel("Static margin [calibers]")
         ax.set_title(f"Static margin: {stab.static}")
         ax.set_xlim(0.0, _air_time(report))
-        ax.legend(loc="center right")
+        ax.legend(loc="best")  # clear of the curve, which may end anywhere on the right
     return ax
 
 
