@@ -36,11 +36,11 @@ from .models.binding import model_for
 from .models.signals import NONDIMENSIONAL, nondimensional, surface_unit
 from .nlp.optimize import Solution, solve
 from .phases import plan_phases
-from .problem import Guidance, Problem, parse_objective, to_dict
+from .problem import Guidance, Problem, parse_objective, require_problem, to_dict
 from .results import SUMMARY_SERIES, objective_unit, surface_units
 from .simulation.losses import LossBudget
 from .simulation.simulate import simulate
-from .validation import ProblemError, show
+from .validation import ProblemError
 from .vehicle import Stage, Vehicle
 
 FREE = "free steering"
@@ -397,9 +397,7 @@ def compare(problem: Problem, hand_picked: Guidance | tuple | None = None, metho
         ``rows`` in the order free steering, best gravity turn, hand-picked;
         ``success`` only if every candidate is verified.
     """
-    if not isinstance(problem, Problem):
-        raise ProblemError(f"problem = {show(problem)}: give a Problem (load_problem(name or "
-                           "path) reads one)")
+    require_problem(problem)
     if not model_for(problem).gravity_turn:
         raise ProblemError(f"problem {problem.name!r} has model = {problem.model!r}: compare "
                            "sets free steering beside gravity turns, which only the 'flat' "

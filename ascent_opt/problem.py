@@ -547,6 +547,15 @@ def resolve_problem_path(name_or_path):
     return resolve_bundled(name_or_path, PROBLEMS_DIR, "problem")
 
 
+def require_problem(value) -> Problem:
+    """``value`` if it is a Problem, else a ProblemError saying how to get one (a name or
+    a path given where a Problem belongs)."""
+    if not isinstance(value, Problem):
+        raise ProblemError(f"problem = {show(value)}: give a Problem (load_problem(name or "
+                           "path) reads one)")
+    return value
+
+
 def load_problem(name_or_path: str | os.PathLike) -> Problem:
     """Load and validate a problem from a TOML file or a bundled problem name.
 

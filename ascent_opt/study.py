@@ -68,7 +68,7 @@ from statistics import NormalDist
 import numpy as np
 
 from .forking import fork_context, may_start_processes
-from .validation import ProblemError, read_toml, show
+from .validation import ProblemError, flag, read_toml, show
 
 DESIGNS = ("grid", "lhs", "montecarlo")
 #: The most cases one study runs (its rows are kept in memory).
@@ -976,11 +976,9 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         appended to the store and replace them); by default every stored case is kept.
     """
     from .nlp.transcription import Transcription
-    from .problem import Problem
+    from .problem import require_problem
 
-    if not isinstance(problem, Problem):
-        raise ProblemError(f"problem = {show(problem)}: give a Problem (load_problem(name or "
-                           "path) reads one)")
+    require_problem(problem)
     if not (task in TASKS or (callable(task) and not isinstance(task, str))):
         raise ProblemError(f"task = {show(task)}: must be one of {', '.join(TASKS)} or a "
                            "callable task(problem) -> dict")
@@ -993,10 +991,9 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         from .nlp.transcription import check_memory
 
         check_memory(problem, method, f"method = {method!r}")
-    for name, flag in (("sensitivities", sensitivities), ("reuse", reuse),
-                       ("progress", progress), ("retry_failed", retry_failed)):
-        if not isinstance(flag, bool):
-            raise ProblemError(f"{name} = {show(flag)}: must be True or False")
+    for name, value in (("sensitivities", sensitivities), ("reuse", reuse),
+                        ("progress", progress), ("retry_failed", retry_failed)):
+        flag(name, value)
     if retry_failed and store is None:
         raise ProblemError("retry_failed = True needs a store (the earlier run's table)")
     if scheduler is not None and workers != 1:

@@ -61,6 +61,13 @@ def text(field, value):
     return value
 
 
+def flag(field, value):
+    """``value`` if it is True or False (not 1, "no" or None), else a ProblemError."""
+    if not isinstance(value, bool):
+        raise ProblemError(f"{field} = {show(value)}: must be True or False")
+    return value
+
+
 def sequence(field, value, what):
     """``value`` as a tuple if it is a list or tuple (or a 1-D array); ``what`` says of what."""
     if isinstance(value, (list, tuple)):

@@ -393,7 +393,7 @@ API_CASES = [
     ("target bounds of 3", lambda: Target(altitude=(1.0, 2.0, 3.0)),
      r"target\.altitude = \(1\.0, 2\.0, 3\.0\): give a number or \[lower, upper\] in m"),
     ("simulate a name", lambda: simulate("ascent200"),
-     r"problem = 'ascent200': give a Problem \(see load_problem\)"),
+     r"problem = 'ascent200': give a Problem \(load_problem\(name or path\) reads one\)"),
     ("compare a name", lambda: compare("ascent200"), r"problem = 'ascent200': give a Problem"),
     ("compare a round problem", lambda: compare(load_problem("delta3")),
      r"problem 'delta3' has model = 'round': compare sets free steering beside gravity turns"),

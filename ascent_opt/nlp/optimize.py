@@ -31,10 +31,10 @@ from ..models.dynamics import LOSS_RATES
 from ..models.signals import names
 from ..pathlimits import active
 from ..phases import PhasePlan, plan_phases
-from ..problem import STEERING, Problem
+from ..problem import STEERING, Problem, require_problem
 from ..simulation import reflight
 from ..simulation import simulate as sim
-from ..validation import ProblemError
+from ..validation import ProblemError, flag
 from . import points
 from .assembly import build, default_method, per_phase
 from .assembly import guess as cut_guess
@@ -128,8 +128,7 @@ def solve(problem: Problem, method: Transcription | tuple | None = None,
     Solution
         ``success`` only if verified; ``verdict`` names every miss or IPOPT's failure.
     """
-    if not isinstance(problem, Problem):
-        raise ProblemError(f"problem = {problem!r}: give a Problem (see load_problem)")
+    require_problem(problem)
     method = _checked_method(method or default_method(problem))
     steering = _checked_steering(problem, steering)
     ipopt = _checked_ipopt(ipopt)
@@ -139,9 +138,8 @@ def solve(problem: Problem, method: Transcription | tuple | None = None,
     if mesh_tolerance is not None and not (isinstance(mesh_tolerance, (int, float))
                                            and mesh_tolerance > 0):
         raise ProblemError(f"mesh_tolerance = {mesh_tolerance!r}: must be a positive number")
-    for name, flag in (("refine", refine), ("resimulate", resimulate)):
-        if not isinstance(flag, bool):
-            raise ProblemError(f"{name} = {flag!r}: must be True or False")
+    flag("refine", refine)
+    flag("resimulate", resimulate)
     if max_refinements is not None and (isinstance(max_refinements, bool) or not isinstance(
             max_refinements, int) or max_refinements < 0):
         raise ProblemError(f"max_refinements = {max_refinements!r}: must be a whole number, "

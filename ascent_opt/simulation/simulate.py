@@ -33,7 +33,7 @@ from ..models.binding import (
     state_scale,
 )
 from ..models.signals import names
-from ..problem import Guidance, Problem
+from ..problem import Guidance, Problem, require_problem
 from .losses import LOSS_SERIES, LossBudget
 from .trajectory import Event, Trajectory
 
@@ -384,10 +384,7 @@ def simulate(problem: Problem, guidance: Guidance | None = None) -> Trajectory:
           negative (the flight stops before it rather than run time backwards);
         - ``time_reversal``, ``mass_rise``: the flight is impossible (a guard).
     """
-    if not isinstance(problem, Problem):
-        from ..validation import ProblemError
-
-        raise ProblemError(f"problem = {problem!r}: give a Problem (see load_problem)")
+    require_problem(problem)
     if guidance is not None:  # the flight is the problem's with this guidance, throughout
         problem = problem.replace(guidance=guidance)
     g = problem.guidance
