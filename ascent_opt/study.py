@@ -285,19 +285,28 @@ def _check_values(problem, vary, cases):
         for v in (spec.ppf(0.5),) if dist else _values(path, spec):
             try:
                 set_path(problem, path, v)
+                continue
             except ProblemError as e:
-                first = next((c for c in cases if dist or c[path] == v), None)
-                try:
-                    if first is None:
-                        raise
-                    case = problem
-                    for p, value in {**first, path: v}.items():
-                        case = set_path(case, p, value)
-                except ProblemError:
-                    if not dist:
-                        raise e from None
-                    raise ProblemError(f"vary[{path!r}] = {spec!r}: its median {v:g} is "
-                                       f"invalid: {e}") from None
+                alone = e
+            first = next((c for c in cases if dist or c[path] == v), None)
+            try:
+                if first is not None:
+                    case_problem(problem, {**first, path: v})
+                    continue
+            except ProblemError:
+                pass
+            if not dist:
+                raise alone
+            raise ProblemError(f"vary[{path!r}] = {spec!r}: its median {v:g} is invalid: "
+                               f"{alone}") from None
+
+
+def case_problem(problem, inputs):
+    """``problem`` with the case's ``inputs`` (``{path: value}``) set; ProblemError if the
+    case is not a valid problem."""
+    for path, value in inputs.items():
+        problem = set_path(problem, path, value)
+    return problem
 
 
 def _open(u):
@@ -1055,9 +1064,7 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         if k in kept:
             continue
         try:
-            case = problem
-            for path, value in inp.items():
-                case = set_path(case, path, value)
+            case = case_problem(problem, inp)
         except ProblemError as e:
             done(k, {}, f"invalid case: {e}", 0.0)
             continue
