@@ -79,10 +79,19 @@ class CaseLoads:
         return float(self.series["time"][k]), float(v[k])
 
     @property
+    def with_airframe(self):
+        """Where the flight has airframe data (a stage with moments: finite M_alpha)."""
+        return np.isfinite(self.series["M_alpha"])
+
+    @property
+    def steered(self):
+        """Where it also has a control moment (the engine burns: M_delta < 0)."""
+        return self.with_airframe & (np.asarray(self.series["M_delta"]) < 0)
+
+    @property
     def trimmable(self):
         """Whether the engine could trim the aerodynamic moment at every instant."""
-        has = np.isfinite(self.series["M_alpha"])
-        return bool(np.all(np.isfinite(self.series["trim"][has])))
+        return bool(np.all(np.isfinite(self.series["trim"][self.with_airframe])))
 
     def summary(self):
         """Headline numbers: q alpha in Pa deg, angles in deg (plain floats)."""
@@ -120,12 +129,14 @@ class LoadsReport:
     #                          limits.max_gimbal_angle (inf: none given)
 
     @property
+    def poles(self):
+        """The attitude loop's closed-loop poles at max q and in the worst case (1/s)."""
+        return np.concatenate([np.atleast_1d(self.poles_max_q), np.atleast_1d(self.poles_worst)])
+
+    @property
     def loop_stable(self):
-        """The attitude loop's closed-loop poles in the left half-plane at max q and in the
-        worst case, and its gust response finite."""
-        poles = np.concatenate([np.atleast_1d(self.poles_max_q),
-                                np.atleast_1d(self.poles_worst)])
-        return bool(np.all(np.real(poles) < 0) and np.all(np.isfinite(self.gust["delta"])))
+        """The attitude loop's poles in the left half-plane and its gust response finite."""
+        return bool(np.all(np.real(self.poles) < 0) and np.all(np.isfinite(self.gust["delta"])))
 
     @property
     def flyable(self):
@@ -142,11 +153,8 @@ class LoadsReport:
         if untrimmed:
             return f"NOT flyable: the engine cannot trim the {untrimmed[0]}"
         if not self.loop_stable:
-            worst = max(np.concatenate([np.atleast_1d(self.poles_max_q),
-                                        np.atleast_1d(self.poles_worst)]), key=np.real)
-            kd = f"{'-' if self.loop.Kd < 0 else '+'} {abs(self.loop.Kd):.3g}"
-            return (f"NOT flyable: the attitude loop delta = {self.loop.Kp:.3g} alpha {kd} "
-                    f"alpha' is unstable (pole {np.real(worst):+.3f} 1/s)")
+            return (f"NOT flyable: the attitude loop {self.loop.law('.3g')} is unstable (pole "
+                    f"{max(np.real(self.poles)):+.3f} 1/s)")
         calm = "" if self.cases else " (calm air alone: no wind cases)"
         if not math.isfinite(self.max_gimbal_angle):
             return (f"budget {total:.2f} deg (no gimbal range given: set the airframe's "
@@ -180,9 +188,8 @@ class LoadsReport:
                          f"{st.worst.time_to_double:.2f} s")
         poles = ", ".join(f"{z.real:.3f}{z.imag:+.3f}j" for z in self.poles_max_q)
         worst = ", ".join(f"{z.real:.3f}{z.imag:+.3f}j" for z in self.poles_worst)
-        kd = f"{'-' if self.loop.Kd < 0 else '+'} {abs(self.loop.Kd):.3f}"
-        lines += [f"attitude loop delta = {self.loop.Kp:.3f} alpha {kd} alpha': poles "
-                  f"{poles} at max q; {worst} in the {self.worst_case}"]
+        lines += [f"attitude loop {self.loop.law()}: poles {poles} at max q; {worst} in the "
+                  f"{self.worst_case}"]
         if self.gust.get("unmet"):
             lines.append(f"  {self.gust['unmet']}")
         if self.gust["case"]:
@@ -293,7 +300,7 @@ def wind_loads(problem, nominal: Trajectory | None = None, winds=None,
     s = nom.series
     stab = verdict(s["time"], s["dynamic_pressure"], s["static_margin"], s["M_alpha"],
                    s["M_alpha_dot"], s["M_delta"], s["inertia"])
-    powered = np.isfinite(s["M_alpha"]) & (np.asarray(s["thrust"]) > 0)
+    powered = nom.steered
     if not powered.any():
         raise ProblemError(f"problem {problem.name!r}: no powered flight of a stage with "
                            "airframe data: the attitude loop has nothing to steer with")
@@ -301,9 +308,8 @@ def wind_loads(problem, nominal: Trajectory | None = None, winds=None,
                                                        np.nan))))
     loop = AttitudeLoop.placed(at_max_q) if loop is None else loop
     worst = max(cases, key=lambda c: np.nanmax(np.abs(c["q_alpha"])), default=nom)
-    steered = np.isfinite(worst["M_alpha"]) & (np.asarray(worst["thrust"]) > 0)
-    at_worst = _instant(worst, int(np.nanargmax(np.where(steered, np.abs(worst["q_alpha"]),
-                                                         np.nan))))
+    at_worst = _instant(worst, int(np.nanargmax(np.where(
+        worst.steered, np.abs(worst["q_alpha"]), np.nan))))
     gust = _gust_response(problem, loop, cases)
     budget = _budget(problem, nom, steady_set, gust, winds)
     return LoadsReport(problem, nom, cases, steady, stab, loop, loop.poles(at_max_q),
@@ -371,7 +377,7 @@ def _gust_response(problem, loop, cases):
     met = [c for c in gusty if _meets_gust(c)]
     if gusty and not met:  # every gust lies where no stage with airframe data flies
         c = gusty[0]
-        flown = c["altitude"][np.isfinite(c["M_alpha"])]
+        flown = c["altitude"][c.with_airframe]
         return {**none, "unmet": (
             f"the gusts ({c.wind.gust_start / 1e3:.1f} to "
             f"{(c.wind.gust_start + c.wind.gust_thickness) / 1e3:.1f} km) lie outside the "
@@ -383,8 +389,8 @@ def _gust_response(problem, loop, cases):
 
     def at_gust(c):
         mid = c.wind.gust_start + 0.5 * c.wind.gust_thickness
-        k = int(np.argmin(np.abs(c["altitude"] - mid) + np.where(np.isfinite(c["M_alpha"]),
-                                                                  0.0, np.inf)))
+        k = int(np.argmin(np.abs(c["altitude"] - mid) + np.where(c.with_airframe, 0.0,
+                                                                  np.inf)))
         return k
 
     c = max(gusty, key=lambda c: abs(c["q_alpha"][at_gust(c)]))
@@ -407,7 +413,7 @@ def _gust_response(problem, loop, cases):
 
 def _meets_gust(case):
     """Whether the case flies through its gust on a stage with airframe data."""
-    h = case["altitude"][np.isfinite(case["M_alpha"])]
+    h = case["altitude"][case.with_airframe]
     lo, hi = case.wind.gust_start, case.wind.gust_start + case.wind.gust_thickness
     return h.size > 0 and np.max(h) >= lo and np.min(h) <= hi
 
@@ -419,7 +425,7 @@ def _pitch_program(nom):
     worst = 0.0
     for i in range(len(fl.phase_names)):
         idx = np.flatnonzero(fl.phase == i)
-        idx = idx[np.isfinite(s["M_delta"][idx]) & (s["M_delta"][idx] < 0)]  # powered
+        idx = idx[nom.steered[idx]]
         t = s["time"][idx]
         if len(idx) < 3 or t[-1] - t[0] < 4.0:
             continue

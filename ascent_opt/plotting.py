@@ -878,13 +878,12 @@ def _air_time(report):
 def _loads_history(report, ax, key, factor, ylabel, title, magnitude=False):
     with rc_context(STYLE):
         ax = _new_axes(ax)
-        for c, color, label in _loads_lines(report):
+        for i, (c, color, label) in enumerate(_loads_lines(report)):  # 0: the nominal
             v = np.asarray(c[key], dtype=float) * factor
-            odd = c is not report.nominal and report.cases.index(c) % 2 == 1
             ax.plot(c["time"], np.abs(v) if magnitude else v, color=color, label=label,
-                    lw=1.2 if c is report.nominal else None,
-                    ls="-." if odd else "-")  # mirrored cases (cross left and right)
-            #                                   coincide: every other case dash-dotted
+                    lw=1.2 if i == 0 else None,
+                    ls="-." if i > 0 and i % 2 == 0 else "-")  # mirrored cases (cross left
+            #                       and right) coincide: every other case dash-dotted
         ax.set_xlabel(axis_label("time"))
         ax.set_ylabel(ylabel)
         ax.set_title(title)

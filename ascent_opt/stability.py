@@ -109,6 +109,12 @@ class AttitudeLoop:
             object.__setattr__(self, name, finite(f"AttitudeLoop.{name}", getattr(self, name),
                                                   "rad/rad" if name == "Kp" else "s"))
 
+    def law(self, fmt=".3f"):
+        """The control law as text, e.g. ``delta = 1.234 alpha - 0.040 alpha'`` (gains in
+        the format ``fmt``)."""
+        sign = "-" if self.Kd < 0 else "+"
+        return f"delta = {self.Kp:{fmt}} alpha {sign} {abs(self.Kd):{fmt}} alpha'"
+
     @classmethod
     def placed(cls, at: Instant, natural_frequency=NATURAL_FREQUENCY, damping=DAMPING_RATIO):
         """The gains that put the closed-loop poles at ``at`` on
