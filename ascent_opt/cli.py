@@ -357,11 +357,10 @@ def _cmd_solve(args) -> int:
         from .sensitivity import sensitivities
 
         doc["sensitivities"] = sensitivities(sol) if sol.converged else None
-    unwritten = (args.out is not None and args.out.suffix.lower() == ".csv"
-                 and sol.resimulation is None)
-    if unwritten:  # a failed solve has no flown trajectory: report it, write no table
+    unwritten = not _write_out(args.out, doc, sol if sol.resimulation is not None else None,
+                               problem, source)
+    if unwritten:  # a failed solve has no flown trajectory: reported, no table written
         args.out = None
-    _write_out(args.out, doc, sol if sol.resimulation is not None else None, problem, source)
     if args.plot is not None:
         from .plotting import dashboard
 
@@ -685,18 +684,19 @@ def _new_log(path):
 
 
 def _write_out(path, doc, obj, problem, source):
-    """``--out``: the JSON document (.json) or the result's time series (.csv)."""
+    """``--out``: the JSON document (.json) or the time series of the flown ``obj``
+    (.csv); False where a CSV was asked for and nothing was flown (a failed solve)."""
     if path is None:
-        return
+        return True
     if path.suffix.lower() == ".csv":
         if obj is None:
-            raise _BadInput(f"--out {str(path)!r}: no flown trajectory to write as CSV "
-                            "(the solve produced no re-flight); use a .json file")
+            return False
         from .results import save_result
 
         save_result(obj, path, problem=problem, source=source)
     else:
         write_atomic(path, _dumps(doc) + "\n")
+    return True
 
 
 def write_atomic(path, text):
