@@ -691,9 +691,29 @@ def _parse_cell(text):
 
 def read_table(path):
     """The rows of a study CSV file (as :meth:`StudyResult.to_csv` and ``store`` write
-    them), cells typed back (floats bit for bit)."""
+    them), cells typed back (floats bit for bit); a last row cut off while being written
+    is left out."""
+    return _read_csv(path)[1]
+
+
+def _read_csv(path):
+    """``(header or None, rows, cut)`` of a study CSV file: ``cut`` if its last line was
+    cut off while being written (left out); ProblemError for a row of another length."""
     with open(path, newline="", encoding="utf-8") as f:
-        return [{k: _parse_cell(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        text = f.read()
+    cut = bool(text) and not text.endswith("\n")
+    if cut:
+        text = text[: text.rfind("\n") + 1]
+    lines = list(csv.reader(io.StringIO(text, newline="")))
+    if not lines:
+        return None, [], cut
+    header, rows = lines[0], []
+    for i, cells in enumerate(lines[1:], start=2):
+        if len(cells) != len(header):
+            raise ProblemError(f"{str(path)!r}, line {i}: {len(cells)} cells under a header "
+                               f"of {len(header)}; use another file")
+        rows.append({k: _parse_cell(v) for k, v in zip(header, cells, strict=True)})
+    return header, rows, cut
 
 
 def _write_table(path, rows, columns):
@@ -719,14 +739,9 @@ class _Store:
         self.rows, self.header, self.dirty = [], None, False
         if not self.path.exists():
             return
-        with open(self.path, newline="", encoding="utf-8") as f:
-            text = f.read()
-        if text and not text.endswith("\n"):  # its last row cut off while being written
-            text, self.dirty = text[: text.rfind("\n") + 1], True
-        lines = list(csv.reader(io.StringIO(text, newline="")))
-        if not lines:
+        self.header, self.rows, self.dirty = _read_csv(self.path)  # dirty: a row cut off
+        if self.header is None:
             return
-        self.header, body = lines[0], lines[1:]
         if "case" not in self.header:
             raise ProblemError(f"store {str(self.path)!r}: not a study table (its header has "
                                "no 'case' column); use another store file")
@@ -735,13 +750,6 @@ class _Store:
                                "table written by StudyResult.to_csv, or by a version before "
                                "study keys), so they cannot be matched to this study; use "
                                "another store file")
-        for i, cells in enumerate(body, start=2):
-            if len(cells) != len(self.header):
-                raise ProblemError(f"store {str(self.path)!r}, line {i}: {len(cells)} cells "
-                                   f"under a header of {len(self.header)}; use another store "
-                                   "file")
-            self.rows.append({k: _parse_cell(v) for k, v in zip(self.header, cells,
-                                                                strict=True)})
 
     def kept(self, cases, inputs):
         """``{case: row}`` of the file's rows, checked to be this study's cases; then the
