@@ -106,8 +106,7 @@ class Parametric:
     def values(self, problem):
         """``(structure, nlp["p"])`` of ``problem`` on this NLP."""
         folded = problem if self.trim else fold_drag(problem, self.references)
-        blank = STAGE_PARAMETERS[:3] if self.trim else STAGE_PARAMETERS
-        return (structure(folded, blank),
+        return (structure(folded, shared_inputs(self.trim)),
                 parameter_values(folded, self.steering, self.parameters))
 
 
@@ -189,9 +188,8 @@ class SolverCache:
         its parametric numbers blanked (``trim``: not the reference area and lift-curve
         slope), the mesh, the steering, the callables (by identity), the IPOPT options."""
         plan = plan_phases(problem, steering)
-        blank = STAGE_PARAMETERS[:3] if trim else STAGE_PARAMETERS
-        return (structure(problem, blank), per_phase(method, len(plan)), steering, objective,
-                targets, tuple(sorted((k, repr(v)) for k, v in options.items())))
+        return (structure(problem, shared_inputs(trim)), per_phase(method, len(plan)), steering,
+                objective, targets, tuple(sorted((k, repr(v)) for k, v in options.items())))
 
     # -- the mesh a structure's cases end on
 
@@ -296,6 +294,13 @@ def trim_sensitive(problem, objective=None, targets=None):
         return False
     return (objective is not None or targets is not None
             or _finite(problem.limits.max_gimbal_angle))
+
+
+def shared_inputs(trim):
+    """The stage inputs that are NLP parameters (blanked in the structure key): not the
+    reference area and lift-curve slope where the NLP reads the trim angle
+    (:func:`trim_sensitive`)."""
+    return STAGE_PARAMETERS[:3] if trim else STAGE_PARAMETERS
 
 
 def structure(problem, blank=STAGE_PARAMETERS):
