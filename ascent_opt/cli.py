@@ -29,7 +29,8 @@ Exit status: 0 only on a verified result (a flight that ended as planned; a solv
 independent re-flight meets every path limit and target, see :mod:`ascent_opt.nlp.verify`),
 1 when it is not (a flight that hit the ground; a solve that is *inaccurate* or *failed*;
 for ``compare``: any candidate; for ``loads``: a vehicle the gimbal cannot fly through
-the winds or an optimum that is not verified; the JSON is still printed with
+the winds, one with a stage flying in the air without airframe data (``not analysed``)
+or an optimum that is not verified; the JSON is still printed with
 ``"success": false``, the ``outcome`` and the reasons, and the table marks the column;
 a ``loads`` nominal flight that fails gives one line on stderr instead of a report),
 2 on bad input (an invalid
@@ -531,9 +532,14 @@ def _cmd_loads(args) -> int:
                    "--simulate")
             return EXIT_FAILED
         nominal, origin = sol.resimulation, f"optimum ({sol.outcome})"
-        outcome = {"outcome": sol.outcome, "reasons": list(sol.verdict.reasons)}
+        outcome = {"optimum_outcome": sol.outcome}
+        if not verified:  # the optimum's outcome first: its loads are an unverified one's
+            outcome.update(outcome=sol.outcome, reasons=list(sol.verdict.reasons))
     report = wind_loads(problem, nominal, winds)
-    doc = {"source": str(source), "nominal_from": origin, **report.summary(), **outcome}
+    summary = report.summary()
+    doc = {"source": str(source), "nominal_from": origin, **summary, **outcome}
+    if not verified:
+        doc["reasons"] = doc["reasons"] + summary["reasons"]
     doc["success"] = report.flyable and verified  # an unverified optimum is no success
     if args.out is not None:
         write_atomic(args.out, _dumps(doc) + "\n")

@@ -24,7 +24,7 @@ q alpha and trim use the total angle (:func:`ascent_opt.models.aero.with_cross_w
 
 import functools
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -35,13 +35,24 @@ from .models.moments import moment_function, trim_angle
 from .models.winds import DesignWind, MeasuredWind, design_cases
 from .simulation.simulate import simulate
 from .simulation.trajectory import Trajectory
-from .simulation.windcases import fly_attitude_program
+from .simulation.windcases import fly_attitude_program, refly
 from .stability import AttitudeLoop, Instant, verdict
 from .tvc import TVCBudget
 from .validation import ProblemError
 
 #: Fraction of the flight's max q above which its alpha counts as a load (``alpha_in_air``).
 AIRBORNE = 0.1
+
+#: The series whose peaks a wind case locates between its samples (:func:`_locate`).
+PEAKS = ("q_alpha", "alpha_in_air", "normal_load_factor", "dynamic_pressure", "trim")
+
+#: Time (s) to which a wind case's peaks are located: the spacing of the last sub-grid.
+PEAK_TIME_TOL = 1e-3
+
+#: Local maxima of the samples within this fraction of the largest are located too (up to
+#: :data:`PEAK_CANDIDATES` of them), so that two peaks of nearly one height are both tried.
+PEAK_MARGIN = 0.1
+PEAK_CANDIDATES = 3
 
 #: The series of a :class:`CaseLoads` (SI, angles in rad), NaN outside stages with
 #: airframe data.
@@ -52,12 +63,18 @@ SERIES = ("time", "altitude", "mach", "dynamic_pressure", "alpha", "alpha_in_air
 
 @dataclass(frozen=True)
 class CaseLoads:
-    """The loads of one flight (the nominal or a wind case) along its time."""
+    """The loads of one flight (the nominal or a wind case) along its time.
+
+    ``located`` holds the peaks of a wind case found between its samples
+    (:data:`PEAKS`: ``{key: (time, |value|, point)}``, ``point`` every series there);
+    :meth:`peak` and :meth:`at_peak` read them, else the largest sample. The nominal's
+    peaks are its samples' (the flight given, not one flown here)."""
 
     name: str
     flight: Trajectory
     series: dict
     wind: object = None  # DesignWind, MeasuredWind or None (the nominal)
+    located: dict = field(default_factory=dict)
 
     def __getitem__(self, key):
         return self.series[key]
@@ -71,12 +88,22 @@ class CaseLoads:
         return pd.DataFrame(data, index=pd.Index(self.series["time"], name="time"))
 
     def peak(self, key):
-        """``(time, value)`` of the largest |series| (NaN-free part)."""
-        v = np.abs(np.asarray(self.series[key]))
-        if not np.any(np.isfinite(v)):
+        """``(time, value)`` of the largest |series| (NaN-free part): located between the
+        samples for a wind case (:data:`PEAKS`), else the largest sample."""
+        if key in self.located:
+            return self.located[key][:2]
+        k = _largest(self.series[key])
+        if k is None:
             return math.nan, math.nan
-        k = int(np.nanargmax(v))
-        return float(self.series["time"][k]), float(v[k])
+        return float(self.series["time"][k]), float(abs(self.series[key][k]))
+
+    def at_peak(self, key):
+        """Every series (and ``phase``) where |series ``key``| peaks (:meth:`peak`), as
+        floats; None where it has no finite value."""
+        if key in self.located:
+            return self.located[key][2]
+        k = _largest(self.series[key])
+        return None if k is None else _point(self.series, self.flight.phase, k)
 
     @property
     def with_airframe(self):
@@ -90,18 +117,20 @@ class CaseLoads:
 
     @property
     def trimmable(self):
-        """Whether the engine could trim the aerodynamic moment at every instant."""
-        return bool(np.all(np.isfinite(self.series["trim"][self.with_airframe])))
+        """Whether the engine could trim the aerodynamic moment at every instant (the
+        samples and, for a wind case, where its trim peak was located)."""
+        return bool(np.all(np.isfinite(self.series["trim"][self.with_airframe]))
+                    and (math.isfinite(self.peak("trim")[1]) or not self.with_airframe.any()))
 
     def summary(self):
         """Headline numbers: q alpha in Pa deg, angles in deg (plain floats)."""
         t, qa = self.peak("q_alpha")
-        k = int(np.nanargmax(np.abs(self.series["q_alpha"]))) if math.isfinite(qa) else 0
+        at = self.at_peak("q_alpha") or _point(self.series, self.flight.phase, 0)
         t_trim, trim = self.peak("trim")
         return {"name": self.name, "success": bool(self.flight.success),
                 "max_q_alpha": math.degrees(qa), "max_q_alpha_time": t,
-                "max_q_alpha_altitude": float(self.series["altitude"][k]),
-                "max_q_alpha_mach": float(self.series["mach"][k]),
+                "max_q_alpha_altitude": at["altitude"],
+                "max_q_alpha_mach": at["mach"],
                 "max_alpha": math.degrees(self.peak("alpha_in_air")[1]),
                 "max_normal_load_factor": self.peak("normal_load_factor")[1],
                 "max_q": self.peak("dynamic_pressure")[1],
@@ -127,6 +156,8 @@ class LoadsReport:
     budget: TVCBudget
     max_gimbal_angle: float  # deg: the smallest airframe gimbal_range and
     #                          limits.max_gimbal_angle (inf: none given)
+    unanalysed: tuple = ()  # (stage, name, lowest m, highest m) of each stage flown in
+    #                         the air without airframe data (:func:`unanalysed_stages`)
 
     @property
     def poles(self):
@@ -140,29 +171,60 @@ class LoadsReport:
 
     @property
     def flyable(self):
-        """Every case trimmable, the attitude loop stable and the budget's total within the
-        gimbal range."""
-        return (all(c.trimmable for c in self.cases + self.steady_cases) and self.loop_stable
-                and self.budget.total <= self.max_gimbal_angle)
+        """Every case trimmable, the attitude loop stable, the budget's total within the
+        gimbal range, and every stage that flies in the air analysed (it has airframe
+        data: :attr:`unanalysed` is empty)."""
+        return self._not_flyable() is None and not self.unanalysed
 
     @property
-    def verdict(self):
-        """One line: can the gimbal fly the winds?"""
-        total = self.budget.total
+    def outcome(self):
+        """``flyable``, ``not flyable`` (the analysed flight cannot be flown) or ``not
+        analysed`` (a stage flies in the air without airframe data)."""
+        if self.flyable:
+            return "flyable"
+        return "not flyable" if self._not_flyable() is not None else "not analysed"
+
+    def _not_flyable(self):
+        """The verdict when the analysed flight cannot be flown, else None."""
         untrimmed = [c.name for c in self.cases + self.steady_cases if not c.trimmable]
         if untrimmed:
             return f"NOT flyable: the engine cannot trim the {untrimmed[0]}"
         if not self.loop_stable:
             return (f"NOT flyable: the attitude loop {self.loop.law('.3g')} is unstable (pole "
                     f"{max(np.real(self.poles)):+.3f} 1/s)")
-        calm = "" if self.cases else " (calm air alone: no wind cases)"
+        if self.budget.total > self.max_gimbal_angle:
+            return (f"NOT flyable: budget {self.budget.total:.2f} deg exceeds the "
+                    f"{self.max_gimbal_angle:g} deg gimbal{self._calm}")
+        return None
+
+    @property
+    def _calm(self):
+        return "" if self.cases else " (calm air alone: no wind cases)"
+
+    def _not_analysed(self):
+        """The verdict naming the stages flown in the air without airframe data."""
+        n = len(self.problem.vehicle.stages)
+        where = "; ".join(f"stage {name!r} ({k + 1} of {n}) flies in the air (q above "
+                          f"{AIRBORNE:.0%} of max q) from {lo / 1e3:.1f} to {hi / 1e3:.1f} km"
+                          for k, name, lo, hi in self.unanalysed)
+        return (f"NOT analysed: {where} without airframe data; give it a "
+                f"[vehicle.stages.airframe] table (the budget, {self.budget.total:.2f} deg, "
+                "covers only the stages with airframe data)")
+
+    @property
+    def verdict(self):
+        """One line: can the gimbal fly the winds (or was the flight not analysed)?"""
+        reason = self._not_flyable()
+        if reason is not None:
+            return reason
+        if self.unanalysed:
+            return self._not_analysed()
+        total = self.budget.total
         if not math.isfinite(self.max_gimbal_angle):
             return (f"budget {total:.2f} deg (no gimbal range given: set the airframe's "
-                    f"gimbal_range){calm}")
-        gimbal = f"the {self.max_gimbal_angle:g} deg gimbal"
-        if self.flyable:
-            return f"flyable: budget {total:.2f} deg within {gimbal}{calm}"
-        return f"NOT flyable: budget {total:.2f} deg exceeds {gimbal}{calm}"
+                    f"gimbal_range){self._calm}")
+        return (f"flyable: budget {total:.2f} deg within the {self.max_gimbal_angle:g} deg "
+                f"gimbal{self._calm}")
 
     def table(self):
         """The report as text: cases, stability, attitude loop, budget, verdict."""
@@ -217,6 +279,10 @@ class LoadsReport:
             "success": self.flyable,
             "verdict": self.verdict,
             "flyable": self.flyable,
+            "outcome": self.outcome,
+            "reasons": [] if self.flyable else [self.verdict],
+            "not_analysed": [{"stage": k, "name": name, "min_altitude": lo,
+                              "max_altitude": hi} for k, name, lo, hi in self.unanalysed],
             "max_gimbal_angle": self.max_gimbal_angle,
             "nominal": self.nominal.summary(),
             "cases": [c.summary() for c in self.cases],
@@ -307,22 +373,48 @@ def wind_loads(problem, nominal: Trajectory | None = None, winds=None,
     at_max_q = _instant(nom, int(np.nanargmax(np.where(powered, s["dynamic_pressure"],
                                                        np.nan))))
     loop = AttitudeLoop.placed(at_max_q) if loop is None else loop
-    worst = max(cases, key=lambda c: np.nanmax(np.abs(c["q_alpha"])), default=nom)
-    at_worst = _instant(worst, int(np.nanargmax(np.where(
-        worst.steered, np.abs(worst["q_alpha"]), np.nan))))
+    worst = max(cases, key=lambda c: c.peak("q_alpha")[1], default=nom)
+    at_worst = _worst_instant(worst)
     gust = _gust_response(problem, loop, cases)
     budget = _budget(problem, nom, steady_set, gust, winds)
     return LoadsReport(problem, nom, cases, steady, stab, loop, loop.poles(at_max_q),
                        loop.poles(at_worst), worst.name, gust, budget,
                        min([problem.limits.max_gimbal_angle]
                            + [s.airframe.gimbal_range for s in problem.vehicle.stages
-                              if s.airframe is not None]))
+                              if s.airframe is not None]),
+                       unanalysed_stages(problem, (nom,) + cases + steady))
+
+
+def unanalysed_stages(problem, flights):
+    """The stages without airframe data that fly in the air: ``((stage, name, lowest m,
+    highest m), ...)``, stage 0-based, over the samples of ``flights`` (CaseLoads).
+
+    A stage flies in the air where one of its phases has q (the total dynamic pressure,
+    cross wind included) above AIRBORNE (10 %) of that flight's max q: the threshold above
+    which alpha counts as a load (``alpha_in_air``). Its loads there are unknown, so no
+    verdict can call the vehicle flyable (:attr:`LoadsReport.verdict`: ``NOT analysed``).
+    Above it the air is thin: two_stage's second stage, from 64 km, meets at most 1.5 % of
+    max q."""
+    found = {}
+    for c in flights:
+        q = np.asarray(c["dynamic_pressure"])
+        air = q > AIRBORNE * np.max(q)
+        for i, stage in enumerate(c.flight.phase_stages):
+            h = np.asarray(c["altitude"])[(c.flight.phase == i) & air]
+            if problem.vehicle.stages[stage].airframe is None and h.size:
+                lo, hi = found.get(stage, (math.inf, -math.inf))
+                found[stage] = (min(lo, float(np.min(h))), max(hi, float(np.max(h))))
+    return tuple((k, problem.vehicle.stages[k].name, lo, hi) for k, (lo, hi)
+                 in sorted(found.items()))
 
 
 def _case(problem, nominal, wind):
+    """The loads of ``nominal``'s attitude program flown through ``wind``, its peaks located
+    between the samples."""
     atmosphere = replace(problem.atmosphere, wind=wind.rows(problem.site.azimuth))
     flight = fly_attitude_program(problem, nominal, atmosphere)
-    return _loads(problem, wind.name, flight, atmosphere, wind)
+    case = _loads(problem, wind.name, flight, atmosphere, wind)
+    return replace(case, located=_locate(problem, nominal, case, atmosphere))
 
 
 @functools.cache
@@ -334,24 +426,34 @@ def _cross_function():
 
 def _loads(problem, name, flight, atmosphere, wind):
     """The loads series of one flight."""
-    h = np.asarray(flight["altitude"])
-    alpha, speed = np.asarray(flight["angle_of_attack"]), np.asarray(flight["air_speed"])
-    q = np.asarray(flight["dynamic_pressure"])
+    q_max = float(np.max(flight["dynamic_pressure"]))
+    out = _series(problem, flight.time, flight.series, flight.phase, flight.phase_stages,
+                  atmosphere, q_max)
+    return CaseLoads(name, flight, out, wind)
+
+
+def _series(problem, time, flown, phase, phase_stages, atmosphere, q_max):
+    """The loads series (:data:`SERIES`) of samples at ``time`` (s) of a flight's series
+    ``flown`` (by name, SI) in phases ``phase`` flown by stages ``phase_stages``;
+    ``alpha_in_air`` where q exceeds AIRBORNE of ``q_max`` (Pa, the flight's)."""
+    h = np.asarray(flown["altitude"])
+    alpha, speed = np.asarray(flown["angle_of_attack"]), np.asarray(flown["air_speed"])
+    q = np.asarray(flown["dynamic_pressure"])
     if model_class(problem.model).planar and atmosphere.wind:
         cross = np.asarray(atmosphere.wind_along_across(h, problem.site.azimuth)[1])
         a_t, v_t = (np.asarray(o).ravel() for o in _cross_function()(alpha, speed, cross))
         q = q * (v_t / np.maximum(speed, 1e-9)) ** 2
         alpha, speed = a_t, v_t
-    thrust, m = np.asarray(flight["thrust"]), np.asarray(flight["m"])
+    thrust, m = np.asarray(flown["thrust"]), np.asarray(flown["m"])
     out = {k: np.full(len(h), np.nan) for k in SERIES}
-    out.update(time=np.asarray(flight.time), altitude=h, mach=np.asarray(flight["mach"]),
+    out.update(time=np.asarray(time), altitude=h, mach=np.asarray(flown["mach"]),
                dynamic_pressure=q, alpha=alpha, q_alpha=q * alpha, thrust=thrust,
                air_speed=speed)
     # alpha where the air loads the vehicle (on the pad a surface wind meets it at 90 deg)
-    out["alpha_in_air"] = np.where(q > AIRBORNE * np.max(q), alpha, 0.0)
-    for i, stage in enumerate(flight.phase_stages):
+    out["alpha_in_air"] = np.where(q > AIRBORNE * q_max, alpha, 0.0)
+    for i, stage in enumerate(phase_stages):
         f = moment_function(problem, stage)
-        idx = np.flatnonzero(flight.phase == i)
+        idx = np.flatnonzero(phase == i)
         if f is None or not idx.size:
             continue
         res = f(q[idx], out["mach"][idx], alpha[idx], speed[idx], thrust[idx], m[idx])
@@ -360,13 +462,112 @@ def _loads(problem, name, flight, atmosphere, wind):
             out[key][idx] = r[key]
         out["trim"][idx] = trim_angle(r["trim_ratio"])
         out["normal_load_factor"][idx] = np.abs(r["normal_force"]) / (m[idx] * problem.earth.g0)
-    return CaseLoads(name, flight, out, wind)
+    return out
+
+
+def _largest(values):
+    """Index of the largest |value| (NaN left out), None when none is finite."""
+    v = np.abs(np.asarray(values, dtype=float))
+    return int(np.nanargmax(v)) if np.any(np.isfinite(v)) else None
+
+
+def _point(series, phase, k):
+    """Every series at sample ``k`` as floats, and its ``phase``."""
+    return {**{key: float(v[k]) for key, v in series.items()}, "phase": int(phase[k])}
+
+
+def _candidates(values, phase):
+    """Samples to locate a peak of |values| around: local maxima within a phase, within
+    PEAK_MARGIN of the largest, the largest first (at most PEAK_CANDIDATES)."""
+    v = np.abs(np.asarray(values, dtype=float))
+    v = np.where(np.isfinite(v), v, -np.inf)
+    same_before = np.r_[False, phase[1:] == phase[:-1]]
+    same_after = np.r_[phase[:-1] == phase[1:], False]
+    before = np.where(same_before, np.r_[-np.inf, v[:-1]], -np.inf)
+    after = np.where(same_after, np.r_[v[1:], -np.inf], -np.inf)
+    top = np.max(v)
+    local = np.flatnonzero((v >= before) & (v >= after) & (v >= (1.0 - PEAK_MARGIN) * top)
+                           & np.isfinite(v))
+    return local[np.argsort(-v[local], kind="stable")][:PEAK_CANDIDATES]
+
+
+def _locate(problem, nominal, case, atmosphere):
+    """The peaks (:data:`PEAKS`) of a wind case located between its samples:
+    ``{key: (time, |value|, point)}``.
+
+    Around each candidate sample (:func:`_candidates`) the flight is flown again from the
+    sample before it to the sample after it (within the phase) on a sub-grid of N_GRID
+    points, by the same model, law and integrator (:func:`ascent_opt.simulation.windcases.refly`),
+    and its loads evaluated by the same moment Functions; around that sub-grid's largest
+    value again, until the sub-grid's spacing is at most PEAK_TIME_TOL. The peak is the
+    largest value found, samples included (a located peak is never below the sampled
+    one). An engine that cannot trim anywhere on a sub-grid makes the trim peak inf.
+    """
+    flight, s = case.flight, case.series
+    phase, time = np.asarray(flight.phase), np.asarray(flight.time)
+    q_max = float(np.max(flight["dynamic_pressure"]))
+    flown = {}
+
+    def fly(k, start, duration):  # the loads on a sub-grid from sample k or start
+        key = (int(phase[k]), float(time[k] if start is None else start[0]), duration)
+        if key not in flown:
+            ts, series = refly(problem, nominal, flight, atmosphere, k, duration, start)
+            stage = flight.phase_stages[int(phase[k])]
+            loads = _series(problem, ts, series, np.zeros(len(ts), dtype=int), (stage,),
+                            atmosphere, q_max)
+            flown[key] = (ts, series, loads)
+        return flown[key]
+
+    located = {}
+    for key in PEAKS:
+        k0 = _largest(s[key])
+        if k0 is None:
+            continue
+        best = (float(time[k0]), float(abs(s[key][k0])), _point(s, phase, k0))
+        for k in _candidates(s[key], phase):
+            lo = k - 1 if k > 0 and phase[k - 1] == phase[k] else k
+            hi = k + 1 if k + 1 < len(time) and phase[k + 1] == phase[k] else k
+            start, duration = None, float(time[hi] - time[lo])
+            while duration > 0:
+                ts, series, loads = fly(lo, start, duration)
+                v = np.abs(loads[key])
+                if key == "trim" and np.any(np.isnan(v) & np.isfinite(loads["M_alpha"])):
+                    best = (float(ts[0]), math.inf, _point(loads, np.full(len(ts), phase[k]),
+                                                           0))
+                    break
+                j = _largest(v)
+                if j is None:
+                    break
+                if v[j] > best[1]:
+                    best = (float(ts[j]), float(v[j]),
+                            _point(loads, np.full(len(ts), phase[k]), j))
+                if ts[1] - ts[0] <= PEAK_TIME_TOL:
+                    break
+                a, b = max(j - 1, 0), min(j + 1, len(ts) - 1)
+                start, duration = (float(ts[a]), series, a), float(ts[b] - ts[a])
+            if math.isinf(best[1]):
+                break
+        located[key] = best
+    return located
 
 
 def _instant(case, k):
-    s = case.series
-    return Instant(float(s["time"][k]), float(s["M_alpha"][k]), float(s["M_alpha_dot"][k]),
-                   float(s["M_delta"][k]), float(s["inertia"][k]))
+    return _instant_at(_point(case.series, case.flight.phase, k))
+
+
+def _instant_at(point):
+    return Instant(point["time"], point["M_alpha"], point["M_alpha_dot"], point["M_delta"],
+                   point["inertia"])
+
+
+def _worst_instant(case):
+    """The coefficients where ``case`` meets its largest q alpha under thrust of a stage
+    with airframe data: its located peak, else its largest such sample."""
+    at = case.at_peak("q_alpha")
+    if at is not None and at["M_delta"] < 0:  # NaN (no airframe data) compares False
+        return _instant_at(at)
+    return _instant(case, int(np.nanargmax(np.where(case.steered, np.abs(case["q_alpha"]),
+                                                    np.nan))))
 
 
 def _gust_response(problem, loop, cases):
@@ -443,13 +644,15 @@ def _budget(problem, nom, steady, gust, winds):
     """The lecture's five items (deg) from the cases."""
     pool = steady or (nom,)
     case = max(pool, key=lambda c: c.peak("trim")[1] if c.trimmable else math.inf)
-    t_worst, trim = case.peak("trim")
-    k = int(np.nanargmax(np.abs(case["trim"]))) if math.isfinite(trim) else 0
-    stage = case.flight.phase_stages[int(case.flight.phase[k])]
+    _, trim = case.peak("trim")
+    at = case.at_peak("trim") if math.isfinite(trim) else None
+    if at is None:  # untrimmable: the first sample with airframe data
+        at = _point(case.series, case.flight.phase, int(np.argmax(case.with_airframe)))
+    stage = case.flight.phase_stages[at["phase"]]
     af = problem.vehicle.stages[stage].airframe
     ratio = math.sin(trim) if math.isfinite(trim) and case.trimmable else 1.0
     shortfall = min(ratio / max(1.0 - af.thrust_dispersion, 1e-9), 1.0)
-    arm = -case["M_delta"][k] / case["thrust"][k]
+    arm = -at["M_delta"] / at["thrust"]
     dispersions = (math.degrees(math.asin(shortfall) - math.asin(min(ratio, 1.0)))
                    + math.degrees(math.asin(min(af.cg_offset / arm, 1.0))))
     percentile = getattr(case.wind, "percentile", None)  # of the case that sets item 1

@@ -173,7 +173,7 @@ def test_the_readme_figures():
     from ascent_opt import solve
 
     two_stage = load_problem("two_stage")
-    assert wind_loads(two_stage).budget.total == pytest.approx(2.46, abs=0.005)
+    assert wind_loads(two_stage).budget.total == pytest.approx(2.49, abs=0.005)
     delta3 = load_problem("delta3")
     optimum = solve(delta3)
     report = wind_loads(delta3, optimum.resimulation)
@@ -186,7 +186,7 @@ def test_the_readme_figures():
     sol = solve(limited)
     assert sol.success and sol.objective == pytest.approx(7496.2, abs=0.05)
     again = wind_loads(limited, sol.resimulation)
-    assert again.budget.total == pytest.approx(3.76, abs=0.005) and again.flyable
+    assert again.budget.total == pytest.approx(3.77, abs=0.005) and again.flyable
 
 
 def test_an_optimum_designed_through_the_wind_keeps_its_q_alpha_limit_in_it():

@@ -135,7 +135,8 @@ def test_q_alpha_lines_are_the_report_in_kpa_deg(report):
         np.testing.assert_allclose(line.get_xdata(), case["time"])
         peak = np.nanmax(np.abs(case["q_alpha"])) * KPA_DEG
         assert np.nanmax(line.get_ydata()) == pytest.approx(peak, rel=1e-12)
-        assert case.summary()["max_q_alpha"] / 1e3 == pytest.approx(peak, rel=1e-12)
+        # the lines are the samples; a wind case's peak is located between them
+        assert peak <= case.summary()["max_q_alpha"] / 1e3 <= peak * 1.005
     assert hline(ax, MAX_Q_ALPHA / 1e3)
     assert "300 kPa·deg" in texts(ax)
     assert ax.get_ylabel() == "|q·α| [kPa·deg]" and ax.get_xlabel() == "Time [s]"
@@ -157,7 +158,7 @@ def test_trim_lines_limit_and_budget(report):
     for case in report.cases:
         y = lines[case.name].get_ydata()
         np.testing.assert_allclose(y, np.abs(np.degrees(case["trim"])), equal_nan=True)
-        assert np.nanmax(y) == pytest.approx(case.summary()["max_trim"], rel=1e-12)
+        assert np.nanmax(y) <= case.summary()["max_trim"] <= np.nanmax(y) * 1.005
     assert hline(ax, GIMBAL)
     assert hline(ax, report.budget.total, ls=":")
     assert "gimbal range 6°" in texts(ax)
@@ -176,8 +177,10 @@ def test_alpha_is_the_angle_in_the_air_in_deg(report):
     for case in report.cases:
         np.testing.assert_allclose(lines[case.name].get_ydata(),
                                    np.degrees(case["alpha_in_air"]))
-        assert np.max(lines[case.name].get_ydata()) == pytest.approx(
-            case.summary()["max_alpha"], rel=1e-12)
+        # the lines are the samples; the peak is located between them (here where q
+        # crosses AIRBORNE of its max and alpha starts to count, the angle still falling)
+        y = np.max(lines[case.name].get_ydata())
+        assert y <= case.summary()["max_alpha"] <= y * 1.02
     assert ax.get_ylabel() == "Angle of attack [deg]"
 
 
