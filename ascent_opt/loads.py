@@ -205,7 +205,7 @@ class LoadsReport:
         """The verdict naming the stages flown in the air without airframe data."""
         n = len(self.problem.vehicle.stages)
         where = "; ".join(f"stage {name!r} ({k + 1} of {n}) flies in the air (q above "
-                          f"{AIRBORNE:.0%} of max q) from {lo / 1e3:.1f} to {hi / 1e3:.1f} km"
+                          f"{100 * AIRBORNE:g} % of max q) from {lo / 1e3:.1f} to {hi / 1e3:.1f} km"
                           for k, name, lo, hi in self.unanalysed)
         return (f"NOT analysed: {where} without airframe data; give it a "
                 f"[vehicle.stages.airframe] table (the budget, {self.budget.total:.2f} deg, "

@@ -94,3 +94,31 @@ def test_loads_of_an_unverified_optimum_are_no_success(capsys):
     doc = strict_json(out)
     assert status == 1 and doc["success"] is False and doc["outcome"] != "verified"
     assert doc["reasons"] and doc["nominal_from"] == f"optimum ({doc['outcome']})"
+
+
+def test_loads_of_a_stage_flown_in_the_air_without_airframe_data(capsys, tmp_path):
+    """two_stage with its [vehicle.stages.airframe] table on the second stage: the budget
+    of 64-191 km fits the gimbal, but the first stage flies the jet stream unanalysed:
+    NOT analysed, exit 1, in the text and the JSON."""
+    from ascent_opt.problem import PROBLEMS_DIR
+
+    text = (PROBLEMS_DIR / "two_stage.toml").read_text()
+    head, rest = text.split("[vehicle.stages.airframe]\n")
+    table, second = rest.split("\n[[vehicle.stages]]\n")
+    problem = tmp_path / "moved.toml"
+    problem.write_text(f"{head}\n[[vehicle.stages]]\n{second}\n"
+                       f"[vehicle.stages.airframe]\n{table}\n")
+    status, out, err = run(capsys, "loads", str(problem), "--simulate")
+    assert status == 1, err
+    verdict = out.strip().splitlines()[-1]
+    assert verdict.startswith("NOT analysed: stage 'first stage' (1 of 2) flies in the air")
+    assert "without airframe data" in verdict and "flyable" not in verdict
+    status, out, err = run(capsys, "loads", str(problem), "--simulate", "--json")
+    doc = strict_json(out)
+    assert status == 1 and doc["success"] is False and doc["flyable"] is False
+    assert doc["outcome"] == "not analysed" and doc["reasons"] == [doc["verdict"]]
+    [entry] = doc["not_analysed"]
+    assert entry["name"] == "first stage" and entry["stage"] == 0
+    assert entry["min_altitude"] < 12e3 < entry["max_altitude"] < 64e3  # the jet stream
+    assert (f"from {entry['min_altitude'] / 1e3:.1f} to {entry['max_altitude'] / 1e3:.1f} km"
+            in doc["verdict"])

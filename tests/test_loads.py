@@ -287,15 +287,50 @@ def test_an_unstable_attitude_loop_is_not_flyable_and_arguments_are_checked():
         AttitudeLoop(math.nan, 1.0)
 
 
+def airframe_moved_up(problem):
+    """``problem`` with its first stage's airframe data on the second stage instead."""
+    lower, upper = problem.vehicle.stages
+    return problem.replace(vehicle=dc.replace(problem.vehicle, stages=(
+        dc.replace(lower, airframe=None), dc.replace(upper, airframe=lower.airframe))))
+
+
 def test_loads_of_an_upper_stage_airframe_are_placed_where_it_burns():
     """Airframe data on the second stage alone: the loop is placed at that stage's max q
     under thrust (the first stage's coast has no control moment)."""
-    base = load_problem("two_stage")
-    lower, upper = base.vehicle.stages
-    moved = base.replace(vehicle=dc.replace(base.vehicle, stages=(
-        dc.replace(lower, airframe=None), dc.replace(upper, airframe=lower.airframe))))
-    report = wind_loads(moved)
+    report = wind_loads(airframe_moved_up(load_problem("two_stage")))
     assert report.loop_stable and np.all(np.isfinite(report.poles_worst))
+
+
+def test_a_stage_flown_in_the_air_without_airframe_data_is_not_analysed():
+    """two_stage with its airframe data on the second stage: only 64-191 km are analysed
+    (budget 0.26 deg), while the first stage flies the jet stream; the verdict is NOT
+    analysed, naming the stage and where it flies in the air, never flyable."""
+    problem = load_problem("two_stage")
+    nominal = simulate(problem)
+    report = wind_loads(airframe_moved_up(problem), nominal)
+    assert report.budget.total < 0.3 < report.max_gimbal_angle  # what was analysed fits
+    assert not report.flyable and report.outcome == "not analysed"
+    # the air of the first stage: q above 10 % of max q, on the calm flight (the wind
+    # cases add their own samples, so the report's range holds this one)
+    q, h = np.asarray(nominal["dynamic_pressure"]), np.asarray(nominal["altitude"])
+    first = np.isin(nominal.phase, [i for i, k in enumerate(nominal.phase_stages) if k == 0])
+    air = first & (q > 0.1 * np.max(q))
+    [(stage, name, lo, hi)] = report.unanalysed
+    assert (stage, name) == (0, "first stage")
+    assert lo <= np.min(h[air]) < 2e3 and 40e3 < np.max(h[air]) <= hi
+    assert hi <= np.max(h[first])  # below staging
+    assert report.verdict.startswith("NOT analysed: stage 'first stage' (1 of 2) flies in the "
+                                     f"air (q above 10 % of max q) from {lo / 1e3:.1f} to "
+                                     f"{hi / 1e3:.1f} km without airframe data")
+    doc = report.summary()
+    assert doc["success"] is False and doc["outcome"] == "not analysed"
+    assert doc["reasons"] == [report.verdict]
+    assert doc["not_analysed"] == [{"stage": 0, "name": "first stage", "min_altitude": lo,
+                                    "max_altitude": hi}]
+    # two_stage as bundled: the second stage meets at most 1.5 % of max q, above 64 km
+    bundled = wind_loads(problem, nominal)
+    assert bundled.unanalysed == () and bundled.outcome == "flyable"
+    assert bundled.summary()["not_analysed"] == [] and bundled.summary()["reasons"] == []
 
 
 def test_gusts_above_the_airframe_stages_are_said_to_be_unmet():
