@@ -20,6 +20,13 @@ from the stages' airframe data (:mod:`ascent_opt.models.moments`). The thrust-ve
 total = item 1 + rss(items 2, 3, 4). The planar (flat) models fly in the vertical plane of
 the launch azimuth: a cross wind does not move them, but it does add sideslip, so their
 q alpha and trim use the total angle (:func:`ascent_opt.models.aero.with_cross_wind`).
+
+A wind case is flown with output at most every 0.1 s, and its peaks (:data:`PEAKS`) are
+located between the samples, to 1 ms, by flying it again on sub-grids around the largest
+samples (:func:`_locate`): a 300 m gust is not stepped over, nor the jet stream's peak
+cut. A stage that flies in the air (q above AIRBORNE of max q) without airframe data
+leaves the flight unanalysed there: the verdict is then ``NOT analysed``
+(:func:`unanalysed_stages`), never flyable.
 """
 
 import functools
