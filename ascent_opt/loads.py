@@ -479,8 +479,10 @@ def _largest(values):
 
 
 def _point(series, phase, k):
-    """Every series at sample ``k`` as floats, and its ``phase``."""
-    return {**{key: float(v[k]) for key, v in series.items()}, "phase": int(phase[k])}
+    """Every series at sample ``k`` as floats, and its ``phase`` (an int, or the phase of
+    each sample)."""
+    return {**{key: float(v[k]) for key, v in series.items()},
+            "phase": int(phase if np.ndim(phase) == 0 else phase[k])}
 
 
 def _candidates(values, phase):
@@ -504,18 +506,37 @@ def _locate(problem, nominal, case, atmosphere):
 
     Around each candidate sample (:func:`_candidates`) the flight is flown again from the
     sample before it to the sample after it (within the phase) on a sub-grid of N_GRID
-    points, by the same model, law and integrator (:func:`ascent_opt.simulation.windcases.refly`),
-    and its loads evaluated by the same moment Functions; around that sub-grid's largest
-    value again, until the sub-grid's spacing is at most PEAK_TIME_TOL. The peak is the
-    largest value found, samples included (a located peak is never below the sampled
-    one). An engine that cannot trim anywhere on a sub-grid makes the trim peak inf.
+    points (:func:`_sub_grids`), then around that sub-grid's largest value again, until the
+    sub-grid's spacing is at most PEAK_TIME_TOL (:func:`_refine`). The peak is the largest
+    value found, samples included (a located peak is never below the sampled one).
     """
-    flight, s = case.flight, case.series
+    s, phase = case.series, np.asarray(case.flight.phase)
+    fly = _sub_grids(problem, nominal, case, atmosphere)
+    located = {}
+    for key in PEAKS:
+        k0 = _largest(s[key])
+        if k0 is None:
+            continue
+        best = (float(s["time"][k0]), float(abs(s[key][k0])), _point(s, phase, k0))
+        for k in _candidates(s[key], phase):
+            best = max(best, _refine(case, key, k, fly), key=lambda peak: peak[1])
+            if math.isinf(best[1]):
+                break
+        located[key] = best
+    return located
+
+
+def _sub_grids(problem, nominal, case, atmosphere):
+    """``fly(k, start, duration) -> (time, series, loads)``: the wind case flown again from
+    its sample ``k`` (or ``start``, see :func:`ascent_opt.simulation.windcases.refly`) for
+    ``duration`` s on N_GRID points, by the same model, law and integrator, and its loads
+    evaluated by the same moment Functions (each sub-grid flown once)."""
+    flight = case.flight
     phase, time = np.asarray(flight.phase), np.asarray(flight.time)
-    q_max = float(np.max(flight["dynamic_pressure"]))
+    q_max = float(np.max(flight["dynamic_pressure"]))  # the flight's, for alpha_in_air
     flown = {}
 
-    def fly(k, start, duration):  # the loads on a sub-grid from sample k or start
+    def fly(k, start, duration):
         key = (int(phase[k]), float(time[k] if start is None else start[0]), duration)
         if key not in flown:
             ts, series = refly(problem, nominal, flight, atmosphere, k, duration, start)
@@ -525,37 +546,34 @@ def _locate(problem, nominal, case, atmosphere):
             flown[key] = (ts, series, loads)
         return flown[key]
 
-    located = {}
-    for key in PEAKS:
-        k0 = _largest(s[key])
-        if k0 is None:
-            continue
-        best = (float(time[k0]), float(abs(s[key][k0])), _point(s, phase, k0))
-        for k in _candidates(s[key], phase):
-            lo = k - 1 if k > 0 and phase[k - 1] == phase[k] else k
-            hi = k + 1 if k + 1 < len(time) and phase[k + 1] == phase[k] else k
-            start, duration = None, float(time[hi] - time[lo])
-            while duration > 0:
-                ts, series, loads = fly(lo, start, duration)
-                v = np.abs(loads[key])
-                if key == "trim" and np.any(np.isnan(v) & np.isfinite(loads["M_alpha"])):
-                    best = (float(ts[0]), math.inf, _point(loads, np.full(len(ts), phase[k]),
-                                                           0))
-                    break
-                j = _largest(v)
-                if j is None:
-                    break
-                if v[j] > best[1]:
-                    best = (float(ts[j]), float(v[j]),
-                            _point(loads, np.full(len(ts), phase[k]), j))
-                if ts[1] - ts[0] <= PEAK_TIME_TOL:
-                    break
-                a, b = max(j - 1, 0), min(j + 1, len(ts) - 1)
-                start, duration = (float(ts[a]), series, a), float(ts[b] - ts[a])
-            if math.isinf(best[1]):
-                break
-        located[key] = best
-    return located
+    return fly
+
+
+def _refine(case, key, k, fly):
+    """``(time, |value|, point)`` of the largest |series ``key``| on sub-grids around
+    sample ``k`` of ``case``, each around the last one's largest value, down to a spacing
+    of PEAK_TIME_TOL; an engine that cannot trim somewhere on a sub-grid makes the trim
+    peak inf."""
+    phase, time = np.asarray(case.flight.phase), np.asarray(case.series["time"])
+    lo = k - 1 if k > 0 and phase[k - 1] == phase[k] else k
+    hi = k + 1 if k + 1 < len(time) and phase[k + 1] == phase[k] else k
+    start, duration = None, float(time[hi] - time[lo])
+    best = (math.nan, -math.inf, None)
+    while duration > 0:
+        ts, series, loads = fly(lo, start, duration)
+        v = np.abs(loads[key])
+        if key == "trim" and np.any(np.isnan(v) & np.isfinite(loads["M_alpha"])):
+            return float(ts[0]), math.inf, _point(loads, phase[k], 0)
+        j = _largest(v)
+        if j is None:
+            break
+        if v[j] > best[1]:
+            best = (float(ts[j]), float(v[j]), _point(loads, phase[k], j))
+        if ts[1] - ts[0] <= PEAK_TIME_TOL:
+            break
+        a, b = max(j - 1, 0), min(j + 1, len(ts) - 1)
+        start, duration = (float(ts[a]), series, a), float(ts[b] - ts[a])
+    return best
 
 
 def _instant(case, k):
