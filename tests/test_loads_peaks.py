@@ -96,3 +96,10 @@ def test_a_reflight_from_a_sample_is_the_flight():
     assert ts[0] == fl.time[k] and ts[-1] == pytest.approx(fl.time[k + 2], abs=1e-9)
     for name in ("V", "gamma", "h", "m", "dynamic_pressure", "angle_of_attack"):
         assert series[name][-1] == pytest.approx(fl[name][k + 2], rel=1e-7, abs=1e-9)
+
+
+@pytest.mark.parametrize("spacing", [0.0, -0.1, math.nan])
+def test_an_output_spacing_must_be_positive(spacing):
+    problem = load_problem("two_stage")
+    with pytest.raises(ValueError, match=rf"spacing = {spacing!r} s: give a positive"):
+        fly_attitude_program(problem, simulate(problem), problem.atmosphere, spacing=spacing)
