@@ -13,6 +13,8 @@
                      [--json] [--out FILE.json] [--plot FILE.png]
     ascent-opt sweep STUDY [--workers N] [--timeout S] [--out FILE.csv] [--json] [--progress]
                      [--sensitivities] [--no-reuse] [--scheduler ADDRESS] [--plot FILE.png]
+                     [--retry-failed] [--connect-timeout S]
+                     [--tls-ca-file FILE --tls-cert FILE [--tls-key FILE]]
     ascent-opt validate [PROBLEM] [--json] [--out FILE.json] [--plot FILE.png]
     ascent-opt list [--json]
 
@@ -34,7 +36,8 @@ the winds or an optimum that is not verified; the JSON is still printed with
 a ``loads`` nominal flight that fails gives one line on stderr instead of a report),
 2 on bad input (an invalid
 or missing problem, a file that cannot be written, or a usage error), 130 when
-interrupted (Ctrl-C: the solve stops at once, one line on stderr, no result file). Bad
+interrupted (Ctrl-C: the solve stops at once, one line on stderr, no result file), 143
+when ``sweep`` is terminated (SIGTERM: its workers stopped, its store left whole). Bad
 input is reported as one line ``ascent-opt: error: <message>`` on stderr, never as a
 traceback.
 
@@ -43,11 +46,13 @@ block in :func:`build_parser`; loading, error reporting and JSON output are shar
 """
 
 import argparse
+import contextlib
 import math
 import os
 import signal
 import sys
 import textwrap
+import threading
 from pathlib import Path
 
 from . import __version__
@@ -66,6 +71,7 @@ EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a process ended by it
 EXIT_BROKEN_PIPE = 141  # as if killed by SIGPIPE, like other command-line tools
 
 class _BadInput(Exception):
@@ -236,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "again with the same file runs only the cases not in it")
     p.add_argument("--retry-failed", action="store_true",
                    help="with --out: also run again the stored cases that failed (their new "
-                   "rows are appended and replace them)")
+                   "rows replace them)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON document: the study, its summary and every row")
     p.add_argument("--progress", action="store_true",
@@ -248,8 +254,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="build every solve case's NLP afresh (by default cases of one structure "
                    "share one parametric NLP and solver, warm-started from a finished case)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="run the cases on a Dask cluster (tcp://host:8786; workers started "
-                   "with --nthreads 1) instead of local processes")
+                   help="run the cases on a Dask cluster (tcp://host:8786, tls://host:8786; "
+                   "workers started with --nthreads 1) instead of local processes; the "
+                   "scheduler and its workers must be trusted (cases and results are pickles)")
+    p.add_argument("--connect-timeout", type=float, default=5.0, metavar="S",
+                   help="seconds to wait for the connection to --scheduler (default 5)")
+    p.add_argument("--tls-ca-file", type=Path, metavar="FILE",
+                   help="with a tls:// --scheduler: the cluster's CA certificate (PEM)")
+    p.add_argument("--tls-cert", type=Path, metavar="FILE",
+                   help="with --tls-ca-file: this client's certificate (PEM)")
+    p.add_argument("--tls-key", type=Path, metavar="FILE",
+                   help="with --tls-cert: its private key (PEM), if not in the certificate "
+                   "file")
     p.add_argument("--plot", metavar="FILE.png", type=Path,
                    help="save the study's plot: a carpet of the objective over the first two "
                    "varied inputs (a grid), or histograms of a dispersion")
@@ -616,11 +632,21 @@ def _cmd_sweep(args) -> int:
     if args.sensitivities and spec["task"] != "solve":
         raise _BadInput(f"--sensitivities needs a solve study; {spec['name']} has task = "
                         f"{spec['task']!r}")
-    result = study(spec["problem"], spec["vary"], spec["design"], spec["n"], spec["seed"],
-                   spec["task"], spec["method"], workers=args.workers, timeout=args.timeout,
-                   store=args.out, progress=args.progress, sensitivities=args.sensitivities,
-                   scheduler=args.scheduler, reuse=not args.no_reuse,
-                   retry_failed=args.retry_failed)
+    if not (args.connect_timeout > 0 and math.isfinite(args.connect_timeout)):
+        raise _BadInput(f"--connect-timeout {args.connect_timeout:g}: must be a positive "
+                        "number of seconds")
+    try:
+        with _sigterm_stops_the_sweep():
+            result = study(spec["problem"], spec["vary"], spec["design"], spec["n"],
+                           spec["seed"], spec["task"], spec["method"], workers=args.workers,
+                           timeout=args.timeout, store=args.out, progress=args.progress,
+                           sensitivities=args.sensitivities, scheduler=args.scheduler,
+                           reuse=not args.no_reuse, retry_failed=args.retry_failed,
+                           security=_tls_security(args),
+                           connect_timeout=args.connect_timeout)
+    except _Terminated:
+        print(f"{PROG}: terminated", file=sys.stderr, flush=True)
+        return EXIT_TERMINATED
     if args.plot is not None:
         from .plotting import study_figure
 
@@ -641,6 +667,58 @@ def _cmd_sweep(args) -> int:
         f"{s['ran']} run in {s['seconds']:.2f} s ({s['cases_per_second']:.2f} cases/s)"]),
         "table")
     return EXIT_OK if result.success else EXIT_FAILED
+
+
+class _Terminated(BaseException):
+    """SIGTERM received while a sweep runs (a BaseException, like KeyboardInterrupt, so
+    that no ``except Exception`` of a case takes it for the case's fault)."""
+
+
+def _raise_terminated(signum, frame):
+    raise _Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_stops_the_sweep():
+    """While a sweep runs, SIGTERM raises :class:`_Terminated` (in the main thread only,
+    where Python runs signal handlers) so that the study stops its workers and releases
+    its store as on Ctrl-C, instead of the process ending at once."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
+def _tls_security(args):
+    """The ``distributed.Security`` of ``--tls-ca-file``, ``--tls-cert`` and ``--tls-key``
+    (encryption required), or None without them."""
+    flags = {"--tls-ca-file": args.tls_ca_file, "--tls-cert": args.tls_cert,
+             "--tls-key": args.tls_key}
+    given = [f for f, v in flags.items() if v is not None]
+    if not given:
+        return None
+    if args.scheduler is None:
+        raise _BadInput(f"{given[0]} needs --scheduler tls://host:port (TLS is the "
+                        "connection's to a Dask scheduler)")
+    for need in ("--tls-ca-file", "--tls-cert"):
+        if flags[need] is None:
+            raise _BadInput(f"{given[0]} needs {need} too (TLS to a Dask scheduler takes the "
+                            "cluster's CA certificate and this client's certificate)")
+    for name, path in flags.items():
+        if path is not None and not path.is_file():
+            raise _BadInput(f"{name} {path}: no such file")
+    try:
+        from distributed import Security
+    except ImportError:
+        raise _BadInput(f"{given[0]} needs dask.distributed: pip install "
+                        "'ascent-opt[dask]'") from None
+    return Security(tls_ca_file=str(args.tls_ca_file), tls_client_cert=str(args.tls_cert),
+                    tls_client_key=None if args.tls_key is None else str(args.tls_key),
+                    require_encryption=True)
 
 
 # ---------------------------------------------------------------- shared helpers

@@ -1,8 +1,12 @@
-"""When worker processes may be forked from this one (used by studies and batch flights)."""
+"""When worker processes may be forked from this one (used by studies and batch flights),
+and how a worker ends with its parent."""
 
 import multiprocessing
+import os
+import signal
 import sys
 import threading
+import time
 
 
 def may_start_processes():
@@ -22,3 +26,38 @@ def fork_context():
             and may_start_processes()):
         return multiprocessing.get_context("fork")
     return None
+
+
+#: ``prctl`` option that has the kernel send a signal to a process when its parent dies.
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent_pid, interval=0.5):
+    """Make this worker process end when its parent (pid ``parent_pid``) ends, however it
+    ends (``kill -9`` included, which runs no clean-up in the parent). On Linux the kernel
+    sends SIGKILL on the parent's death (``prctl(PR_SET_PDEATHSIG)``); the parent may have
+    died before that call, so the parent is checked once after it. Elsewhere (or if prctl
+    fails) a daemon thread checks every ``interval`` seconds that the parent is still
+    ``parent_pid`` and ends the process (exit code 1) when it is not."""
+    if not (sys.platform.startswith("linux") and _set_parent_death_signal()):
+        threading.Thread(target=_watch_parent, args=(parent_pid, interval), daemon=True,
+                         name="ascent-opt-parent-watch").start()
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+
+def _set_parent_death_signal():
+    """``prctl(PR_SET_PDEATHSIG, SIGKILL)`` through libc; whether it took effect."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _watch_parent(parent_pid, interval):
+    while os.getppid() == parent_pid:
+        time.sleep(interval)
+    os._exit(1)

@@ -42,9 +42,15 @@ failed with the exception's text; a case past ``timeout`` seconds is recorded fa
 mid-case (a crash in native code, ``os._exit``) is recorded failed with its exit code and
 replaced. The other cases are unaffected.
 
+Workers end with the study's process however it ends (``kill -9`` included:
+:func:`ascent_opt.forking.die_with_parent`).
+
 Store and resume: with ``store="results.csv"`` each finished case is appended to the CSV
-file as it finishes (one header line); running the same study again with the same store
-runs only the cases not in it and returns the full table.
+file as it finishes (one header line, one row per case: a case run again replaces its row,
+the file rewritten atomically); running the same study again with the same store runs only
+the cases not in it and returns the full table. One study writes a store at a time (it
+holds the lock file ``results.csv.lock`` while it runs); :func:`read_table` may read the
+store while it is written.
 """
 
 import csv
@@ -56,7 +62,9 @@ import math
 import multiprocessing
 import os
 import re
+import secrets
 import signal
+import stat
 import sys
 import time
 from collections import deque
@@ -67,7 +75,7 @@ from statistics import NormalDist
 
 import numpy as np
 
-from .forking import fork_context, may_start_processes
+from .forking import die_with_parent, fork_context, may_start_processes
 from .validation import ProblemError, flag, read_toml, show
 
 DESIGNS = ("grid", "lhs", "montecarlo")
@@ -481,9 +489,12 @@ def _run_case(task, method, problem):
         return {}, f"{type(e).__name__}: {' '.join(str(e).split())}", time.perf_counter() - t
 
 
-def _worker_main(conn):
-    """A worker process: run the cases sent through ``conn`` until told to stop."""
+def _worker_main(conn, parent_pid):
+    """A worker process: run the cases sent through ``conn`` until told to stop; it ends
+    with its parent (pid ``parent_pid``) however that ends (:func:`die_with_parent`)."""
+    die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not a forked parent's handler: ends it
     import ascent_opt  # noqa: F401  (imported before 'ready': a case's clock is its own)
 
     conn.send("ready")
@@ -505,7 +516,8 @@ def _worker_main(conn):
 class _Worker:
     def __init__(self, ctx):
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        self.proc = ctx.Process(target=_worker_main, args=(child, os.getpid()),
+                                daemon=True)
         self.proc.start()
         child.close()
         self.ready = False
@@ -615,20 +627,99 @@ def _dask_case(task, method, problem, key, timed):
     return _run_case(task, method, problem)
 
 
-def _run_dask(jobs, task, method, scheduler, timeout, done):
-    """Run ``jobs`` on a Dask cluster (``scheduler``: an address or a Client), calling
-    ``done`` as each finishes; the same cases and outputs as the local pool.
+#: Address schemes of a Dask scheduler that are a host and a port.
+_HOST_PORT_SCHEMES = ("tcp", "tls", "ws", "wss")
+
+
+def _check_scheduler(scheduler, security, connect_timeout):
+    """The Dask arguments of a study, checked before anything runs: ``scheduler`` a
+    ``Client`` or an address of a known scheme with a host and a port, ``security`` a
+    ``distributed.Security`` (given only with an address), a ``tls://`` address with TLS
+    settings (``security`` or Dask's configuration), ``connect_timeout`` positive seconds.
+    Returns ``connect_timeout`` as a float."""
+    connect_timeout = _number("connect_timeout", connect_timeout)
+    if not connect_timeout > 0:
+        raise ProblemError(f"connect_timeout = {connect_timeout:g} s: must be positive")
+    if scheduler is None:
+        if security is not None:
+            raise ProblemError("security given without a scheduler: it is the TLS setting "
+                               "of the connection to a Dask scheduler")
+        return connect_timeout
+    try:
+        from distributed import Client, Security
+        from distributed.comm.addressing import get_address_host_port, parse_address
+        from distributed.comm.registry import get_backend
+    except ImportError:
+        raise ProblemError("scheduler given but dask.distributed is not installed: "
+                           "pip install 'ascent-opt[dask]'") from None
+    if security is not None and not isinstance(security, Security):
+        raise ProblemError(f"security = {show(security)}: give a distributed.Security "
+                           "(tls_ca_file=, tls_client_cert=, tls_client_key=) or None")
+    if isinstance(scheduler, Client):
+        if security is not None:
+            raise ProblemError("security given with a Client: the Client was made with its "
+                               "own security; give the scheduler's address instead")
+        return connect_timeout
+    if not isinstance(scheduler, str) or not scheduler:
+        raise ProblemError(f"scheduler = {show(scheduler)}: give a Dask scheduler address "
+                           "('tcp://host:8786', 'tls://host:8786') or a distributed.Client")
+    try:
+        scheme, _ = parse_address(scheduler)
+        get_backend(scheme)
+        if scheme in _HOST_PORT_SCHEMES:
+            get_address_host_port(scheduler)
+    except ValueError as e:
+        raise ProblemError(f"scheduler = {scheduler!r}: {e}; give a Dask scheduler address "
+                           "such as 'tcp://host:8786'") from None
+    try:
+        tls = (security or Security()).get_connection_args("client")["ssl_context"]
+    except (OSError, ValueError) as e:  # ssl.SSLError is an OSError
+        raise ProblemError(f"security: its TLS certificates cannot be loaded ({e}); give "
+                           "the cluster's CA file and this client's certificate and key "
+                           "(PEM)") from None
+    if security is not None and security.require_encryption and scheme not in ("tls", "wss"):
+        raise ProblemError(f"scheduler = {scheduler!r}: security requires encryption; give "
+                           "the scheduler's tls:// address")
+    if scheme in ("tls", "wss") and tls is None:
+        raise ProblemError(f"scheduler = {scheduler!r}: a {scheme}:// address needs TLS "
+                           "certificates: give security = distributed.Security(tls_ca_file=, "
+                           "tls_client_cert=, tls_client_key=) (command line: --tls-ca-file, "
+                           "--tls-cert, --tls-key) or set them in Dask's configuration")
+    return connect_timeout
+
+
+def _dask_client(scheduler, security, connect_timeout):
+    """``(client, own)``: ``scheduler`` itself if it is a Client, else a new Client
+    connected to that address (``own``: to be closed by the study); ProblemError naming
+    the address if no connection is made within ``connect_timeout`` seconds or the TLS
+    handshake fails."""
+    from distributed import Client
+
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    try:
+        client = Client(scheduler, timeout=connect_timeout, security=security,
+                        set_as_default=False)
+    except (OSError, TimeoutError) as e:
+        raise ProblemError(
+            f"scheduler = {scheduler!r}: cannot connect ({' '.join(str(e).split())}); check "
+            "the address, that the scheduler runs and is reachable within connect_timeout = "
+            f"{connect_timeout:g} s (--connect-timeout), and the TLS settings") from None
+    return client, True
+
+
+def _run_dask(jobs, task, method, scheduler, timeout, done, security=None,
+              connect_timeout=5.0):
+    """Run ``jobs`` on a Dask cluster (``scheduler``: an address or a Client; ``security``
+    the connection's TLS settings), calling ``done`` as each finishes; the same cases and
+    outputs as the local pool.
 
     A case past ``timeout`` (from its start on a worker) is failed, and its worker
     restarted (the only way to stop a solve that hangs); the cases that worker held are
     run again elsewhere by Dask."""
-    try:
-        from distributed import Client, Queue
-    except ImportError:
-        raise ProblemError("scheduler given but dask.distributed is not installed: "
-                           "pip install 'ascent-opt[dask]'") from None
-    own = not isinstance(scheduler, Client)
-    client = Client(scheduler) if own else scheduler
+    from distributed import Queue
+
+    client, own = _dask_client(scheduler, security, connect_timeout)
     try:
         t0, tag = time.perf_counter(), f"{os.getpid()}-{time.time_ns()}"
         timed = timeout is not None
@@ -691,20 +782,43 @@ def _parse_cell(text):
 
 def read_table(path):
     """The rows of a study CSV file (as :meth:`StudyResult.to_csv` and ``store`` write
-    them), cells typed back (floats bit for bit); a last row cut off while being written
-    is left out."""
-    return _read_csv(path)[1]
+    them), cells typed back (floats bit for bit), one per case: a last row cut off while
+    being written is left out, and of two rows of one case (a store written by an older
+    version's ``retry_failed``, which appended) the later is kept, in the earlier's place.
+    Safe while a study writes the file: rows are appended whole and rewrites replace the
+    file atomically."""
+    header, rows, _ = _read_csv(path)
+    return _one_per_case(rows)[0] if header and "case" in header else rows
+
+
+def _one_per_case(rows):
+    """``(rows, collapsed)``: the last row of each case, in the place of its first;
+    ``collapsed`` if a case had more than one."""
+    by_case = {}
+    for row in rows:
+        by_case[row.get("case")] = row
+    return list(by_case.values()), len(by_case) < len(rows)
 
 
 def _read_csv(path):
     """``(header or None, rows, cut)`` of a study CSV file: ``cut`` if its last line was
-    cut off while being written (left out); ProblemError for a row of another length."""
-    with open(path, newline="", encoding="utf-8") as f:
-        text = f.read()
+    cut off while being written (left out); ProblemError for a row of another length or a
+    file that is not UTF-8 CSV text."""
+    try:
+        with open(path, "rb") as f:
+            text = f.read().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ProblemError(f"{str(path)!r} is not a UTF-8 text file (byte "
+                           f"0x{e.object[e.start]:02x} at offset {e.start}), so not a study "
+                           "table; use another file") from None
     cut = bool(text) and not text.endswith("\n")
     if cut:
         text = text[: text.rfind("\n") + 1]
-    lines = list(csv.reader(io.StringIO(text, newline="")))
+    try:
+        lines = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as e:
+        raise ProblemError(f"{str(path)!r} is not a CSV table ({e}); use another "
+                           "file") from None
     if not lines:
         return None, [], cut
     header, rows = lines[0], []
@@ -716,30 +830,144 @@ def _read_csv(path):
     return header, rows, cut
 
 
-def _write_table(path, rows, columns):
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, columns, lineterminator="\n")
+def _csv_text(rows, columns, header=True):
+    """CSV text of ``rows`` under ``columns`` (with the header line if ``header``)."""
+    buf = io.StringIO(newline="")
+    writer = csv.DictWriter(buf, columns, lineterminator="\n")
+    if header:
         writer.writeheader()
-        writer.writerows({k: _cell(r.get(k)) for k in columns} for r in rows)
-    os.replace(tmp, path)
+    writer.writerows({k: _cell(r.get(k)) for k in columns} for r in rows)
+    return buf.getvalue()
+
+
+def _write_table(path, rows, columns):
+    """Write the table atomically: to a temporary file of a name unique to this call in
+    the same folder, flushed to disk, then moved over ``path`` (``os.replace``), so a
+    reader sees the old file or the new one, never a part, and two writers never share a
+    temporary file. The file keeps its permissions."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(6)}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with open(fd, "w", newline="", encoding="utf-8") as f:
+            f.write(_csv_text(rows, columns))
+            f.flush()
+            os.fsync(f.fileno())
+        if path.exists():
+            os.chmod(tmp, stat.S_IMODE(path.stat().st_mode))
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+#: Open lock files of the stores this process holds, closed in a forked child (a worker
+#: holds no store's lock, so it never outlives the study that took it).
+_HELD_LOCKS = set()
+
+
+def _close_held_locks():
+    for fd in list(_HELD_LOCKS):
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _HELD_LOCKS.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_close_held_locks)
+
+
+class _StoreLock:
+    """The exclusive lock of one study's run on a store: ``STORE.lock`` beside it, locked
+    with ``fcntl.flock`` (non-blocking; released by the system if the process dies, even
+    by ``kill -9``) and removed on release; on a system without ``fcntl``, the lock file
+    itself, created exclusively (a file left by a killed study must be removed by hand).
+    The lock file holds the holder's process id, for the error of a second study."""
+
+    def __init__(self, store):
+        self.store = store
+        self.path = store.with_name(store.name + ".lock")
+        self.fd = None
+
+    def acquire(self):
+        """Take the lock; ProblemError naming the store if another study holds it."""
+        try:
+            import fcntl
+        except ImportError:
+            fcntl = None
+        while self.fd is None:
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | (0 if fcntl else os.O_EXCL),
+                             0o666)
+            except FileExistsError:
+                raise self._held() from None
+            if fcntl is not None:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except OSError:
+                    os.close(fd)
+                    raise self._held() from None
+                try:  # the file may have been removed by its last holder meanwhile
+                    same = os.path.samestat(os.fstat(fd), os.stat(self.path))
+                except FileNotFoundError:
+                    same = False
+                if not same:
+                    os.close(fd)
+                    continue
+            self.fd = fd
+        _HELD_LOCKS.add(self.fd)
+        os.ftruncate(self.fd, 0)
+        os.write(self.fd, f"{os.getpid()}\n".encode())
+
+    def _held(self):
+        try:
+            pid = self.path.read_text().strip()
+        except OSError:
+            pid = ""
+        who = f" (process {pid})" if pid.isdigit() else ""
+        return ProblemError(
+            f"store {str(self.store)!r} is being written by another study{who}, which holds "
+            f"its lock {str(self.path)!r}; wait for it to finish or give another store "
+            "(one study writes a store at a time; read_table may read it meanwhile)")
+
+    def release(self):
+        """Give the lock up (the lock file removed first, while still held)."""
+        if self.fd is None:
+            return
+        self.path.unlink(missing_ok=True)
+        _HELD_LOCKS.discard(self.fd)
+        os.close(self.fd)  # closing the last descriptor releases a flock
+        self.fd = None
 
 
 class _Store:
-    """Rows appended to a CSV file as they finish, each with the study's key (its task,
+    """Rows written to a CSV file as they finish, each with the study's key (its task,
     method, sensitivities, varied paths and a digest of its problem: :func:`study_key`) in
-    the ``study`` column; the header widened (the file rewritten) only when a row brings a
-    new column. Nothing is written before :meth:`kept` has accepted the file's rows."""
+    the ``study`` column; one row per case: a new case's row is appended, a case run again
+    (``retry_failed``) has its row replaced by rewriting the file atomically, as when a
+    row brings a new column (the header widened). The store is locked (:class:`_StoreLock`)
+    from opening to :meth:`close`: one study writes it at a time. Nothing is written
+    before :meth:`kept` has accepted the file's rows."""
 
     def __init__(self, path, columns, key):
         self.path = Path(path)
         self.columns = [*columns, "study"]
         self.key = key
-        self.rows, self.header, self.dirty = [], None, False
+        self.rows, self.header, self.dirty = {}, None, False
+        self.lock = _StoreLock(self.path)
+        self.lock.acquire()
+        try:
+            self._read()
+        except BaseException:
+            self.close()
+            raise
+
+    def _read(self):
         if not self.path.exists():
             return
-        self.header, self.rows, self.dirty = _read_csv(self.path)  # dirty: a row cut off
+        self.header, rows, self.dirty = _read_csv(self.path)  # dirty: a row cut off
         if self.header is None:
             return
         if "case" not in self.header:
@@ -750,12 +978,19 @@ class _Store:
                                "table written by StudyResult.to_csv, or by a version before "
                                "study keys), so they cannot be matched to this study; use "
                                "another store file")
+        rows, twice = _one_per_case(rows)  # twice: appended by an older retry_failed
+        self.rows = {row.get("case"): row for row in rows}
+        self.dirty = self.dirty or twice
+
+    def close(self):
+        """Release the store's lock."""
+        self.lock.release()
 
     def kept(self, cases, inputs):
         """``{case: row}`` of the file's rows, checked to be this study's cases; then the
         file is ready for appending (its header widened to this study's columns)."""
         kept = {}
-        for row in self.rows:
+        for row in self.rows.values():
             k = row.get("case")
             if not isinstance(k, int) or not 0 <= k < len(cases):
                 raise ProblemError(f"store {str(self.path)!r}: row case = {show(k)} is not a "
@@ -781,19 +1016,20 @@ class _Store:
         return kept
 
     def append(self, row):
+        """Store case ``row["case"]``'s row: appended, or in place of its earlier row."""
         row = {**row, "study": self.key}
-        self.rows.append(row)
+        again = row["case"] in self.rows
+        self.rows[row["case"]] = row
         new = [k for k in row if k not in self.columns]
-        if new:
-            self.columns += new
+        self.columns += new
+        if new or again:
             self._rewrite()
             return
         with open(self.path, "a", newline="", encoding="utf-8") as f:
-            csv.DictWriter(f, self.columns, lineterminator="\n").writerow(
-                {k: _cell(row.get(k)) for k in self.columns})
+            f.write(_csv_text([row], self.columns, header=False))  # one write: a whole row
 
     def _rewrite(self):
-        _write_table(self.path, [{"study": self.key, **r} for r in self.rows], self.columns)
+        _write_table(self.path, list(self.rows.values()), self.columns)
 
 
 def study_key(problem, task, method, sensitivities, inputs):
@@ -942,7 +1178,8 @@ class _Progress:
 def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed: int = 0,
           task="solve", method=None, workers: int = 1, timeout: float | None = None,
           store=None, progress: bool = False, sensitivities: bool = False, scheduler=None,
-          reuse: bool = True, retry_failed: bool = False) -> "StudyResult":
+          reuse: bool = True, retry_failed: bool = False, security=None,
+          connect_timeout: float = 5.0) -> "StudyResult":
     """Run ``problem`` once per case of a design and return the table (:class:`StudyResult`).
 
     Parameters
@@ -965,7 +1202,10 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
     timeout : float
         Seconds per case; a case past it is failed and its worker replaced.
     store : path
-        CSV file each finished case is appended to; cases already in it are not run again.
+        CSV file each finished case is written to (one row per case); cases already in it
+        are not run again. One study writes a store at a time (it is locked by the file
+        ``STORE.lock`` beside it while the study runs; a second study is refused);
+        :func:`read_table` may read it meanwhile.
     progress : bool
         One updating line on stderr: cases done/total, failed, rate.
     sensitivities : bool
@@ -973,10 +1213,13 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         (columns ``d_objective/d_<path>``, :func:`ascent_opt.sensitivity.sensitivities`).
     scheduler : str or distributed.Client
         Run the cases on a Dask cluster instead of local processes: a scheduler address
-        (``"tcp://host:8786"``) or a ``Client``. Workers get plain data and build their own
-        CasADi objects; start them with one thread each (``--nthreads 1``: IPOPT is never
-        run in two threads of one process). A case that raises, outlives ``timeout`` or
-        whose worker dies (Dask's ``KilledWorker``) is failed; the others complete.
+        (``"tcp://host:8786"``, ``"tls://host:8786"``) or a ``Client``. Workers get plain
+        data and build their own CasADi objects; start them with one thread each
+        (``--nthreads 1``: IPOPT is never run in two threads of one process). A case that
+        raises, outlives ``timeout`` or whose worker dies (Dask's ``KilledWorker``) is
+        failed; the others complete. The scheduler and its workers must be trusted: the
+        workers unpickle every case sent to them and this process every result (off a
+        trusted network, use TLS: ``security``).
     reuse : bool
         ``task="solve"``: the cases share NLPs and IPOPT solvers
         (:mod:`ascent_opt.nlp.reuse`). Each process (this one serially, each worker
@@ -989,8 +1232,16 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         solves converge to IPOPT tol 1e-10). About 3x the cases per second of a
         dispersion (``benchmarks/bench_reuse.py``). ``False``: every case built afresh.
     retry_failed : bool
-        With ``store``: the stored cases that failed are run again (their new rows are
-        appended to the store and replace them); by default every stored case is kept.
+        With ``store``: the stored cases that failed are run again, their new rows
+        replacing them in the store (one row per case); by default every stored case is
+        kept.
+    security : distributed.Security
+        With a scheduler address: the connection's TLS settings,
+        ``Security(tls_ca_file=..., tls_client_cert=..., tls_client_key=...,
+        require_encryption=True)``; default: Dask's configuration.
+    connect_timeout : float
+        Seconds to wait for the connection to a scheduler address; past it the study
+        stops with a ProblemError naming the address.
     """
     from .nlp.transcription import Transcription
     from .problem import require_problem
@@ -1013,6 +1264,7 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         flag(name, value)
     if retry_failed and store is None:
         raise ProblemError("retry_failed = True needs a store (the earlier run's table)")
+    connect_timeout = _check_scheduler(scheduler, security, connect_timeout)
     if scheduler is not None and workers != 1:
         raise ProblemError(f"workers = {show(workers)} with a scheduler: the cluster's workers "
                            "run the cases; leave workers at 1")
@@ -1046,53 +1298,56 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
     if task == "solve" and reuse:
         run = ("solve", run[1] if isinstance(run, tuple) else (), problem)
     columns = list(dict.fromkeys(["case", *inputs, *outputs, "success", "error", "seconds"]))
-    kept = {}
-    sink = None
-    if store is not None:
-        sink = _Store(store, columns, study_key(problem, task, method, sensitivities, inputs))
-        kept = sink.kept(cases, inputs)
+    sink = None if store is None else _Store(
+        store, columns, study_key(problem, task, method, sensitivities, inputs))
+    try:  # the store is locked until the study ends, however it ends
+        kept = {} if sink is None else sink.kept(cases, inputs)
         if retry_failed:
             kept = {k: row for k, row in kept.items() if row.get("success")}
-    rows = dict(kept)
-    bar = _Progress(len(cases), len(kept), progress)
+        rows = dict(kept)
+        bar = _Progress(len(cases), len(kept), progress)
 
-    def done(k, out, error, seconds):
-        row = {"case": k, **cases[k], **{c: None for c in outputs}, **out}
-        row["success"] = bool(out.get("success", True)) if not error else False
-        row["error"] = error
-        row["seconds"] = float(seconds)
-        rows[k] = row
-        if sink is not None:
-            sink.append(row)
-        bar.add(row["success"])
+        def done(k, out, error, seconds):
+            row = {"case": k, **cases[k], **{c: None for c in outputs}, **out}
+            row["success"] = bool(out.get("success", True)) if not error else False
+            row["error"] = error
+            row["seconds"] = float(seconds)
+            rows[k] = row
+            if sink is not None:
+                sink.append(row)
+            bar.add(row["success"])
 
-    t0 = time.perf_counter()
-    jobs = []
-    for k, inp in enumerate(cases):
-        if k in kept:
-            continue
+        t0 = time.perf_counter()
+        jobs = []
+        for k, inp in enumerate(cases):
+            if k in kept:
+                continue
+            try:
+                case = case_problem(problem, inp)
+            except ProblemError as e:
+                done(k, {}, f"invalid case: {e}", 0.0)
+                continue
+            jobs.append((k, case))
         try:
-            case = case_problem(problem, inp)
-        except ProblemError as e:
-            done(k, {}, f"invalid case: {e}", 0.0)
-            continue
-        jobs.append((k, case))
-    try:
-        if scheduler is not None:
-            if jobs:
-                _run_dask(jobs, run, method, scheduler, timeout, done)
-        elif workers == 1 and timeout is None:
-            for k, case in jobs:
-                done(k, *_run_case(run, method, case))
-        elif jobs:
-            _run_pool(jobs, run, method, int(workers), timeout, done)
+            if scheduler is not None:
+                if jobs:
+                    _run_dask(jobs, run, method, scheduler, timeout, done, security,
+                              connect_timeout)
+            elif workers == 1 and timeout is None:
+                for k, case in jobs:
+                    done(k, *_run_case(run, method, case))
+            elif jobs:
+                _run_pool(jobs, run, method, int(workers), timeout, done)
+        finally:
+            bar.close()
+        seconds = time.perf_counter() - t0
+        ordered = [rows[k] for k in range(len(cases))]
+        return StudyResult(ordered, inputs, seconds, len(cases) - len(kept),
+                           task if isinstance(task, str) else getattr(task, "__name__", "task"),
+                           None if store is None else str(store))
     finally:
-        bar.close()
-    seconds = time.perf_counter() - t0
-    ordered = [rows[k] for k in range(len(cases))]
-    return StudyResult(ordered, inputs, seconds, len(cases) - len(kept),
-                       task if isinstance(task, str) else getattr(task, "__name__", "task"),
-                       None if store is None else str(store))
+        if sink is not None:
+            sink.close()
 
 
 def _store_path(store):
