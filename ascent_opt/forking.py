@@ -37,8 +37,8 @@ def die_with_parent(parent_pid, interval=0.5):
     ends (``kill -9`` included, which runs no clean-up in the parent). On Linux the kernel
     sends SIGKILL on the parent's death (``prctl(PR_SET_PDEATHSIG)``); the parent may have
     died before that call, so the parent is checked once after it. Elsewhere (or if prctl
-    fails) a daemon thread checks every ``interval`` seconds that the parent is still
-    ``parent_pid`` and ends the process (exit code 1) when it is not."""
+    fails) a daemon thread ends the process (exit code 1) once the parent has ended
+    (:func:`_watch_parent`, checking every ``interval`` seconds)."""
     if not (sys.platform.startswith("linux") and _set_parent_death_signal()):
         threading.Thread(target=_watch_parent, args=(parent_pid, interval), daemon=True,
                          name="ascent-opt-parent-watch").start()
@@ -58,6 +58,13 @@ def _set_parent_death_signal():
 
 
 def _watch_parent(parent_pid, interval):
-    while os.getppid() == parent_pid:
-        time.sleep(interval)
+    """End this process when its parent has ended: on POSIX it is then re-parented (its
+    parent pid changes); Windows keeps the pid, so there the parent's process handle
+    (``multiprocessing.parent_process()``) is waited on."""
+    parent = multiprocessing.parent_process()
+    if os.name == "nt" and parent is not None:
+        parent.join()
+    else:
+        while os.getppid() == parent_pid:
+            time.sleep(interval)
     os._exit(1)
