@@ -698,6 +698,7 @@ def _dask_client(scheduler, security, connect_timeout):
     if isinstance(scheduler, Client):
         return scheduler, False
     try:
+        _probe_scheduler(scheduler, security, connect_timeout)
         client = Client(scheduler, timeout=connect_timeout, security=security,
                         set_as_default=False)
     except (OSError, TimeoutError) as e:
@@ -705,7 +706,33 @@ def _dask_client(scheduler, security, connect_timeout):
             f"scheduler = {scheduler!r}: cannot connect ({' '.join(str(e).split())}); check "
             "the address, that the scheduler runs and is reachable within connect_timeout = "
             f"{connect_timeout:g} s (--connect-timeout), and the TLS settings") from None
+    except Exception as e:  # a server that answers but not in Dask's protocol
+        raise ProblemError(
+            f"scheduler = {scheduler!r}: the server there is not a Dask scheduler (its reply "
+            f"is no Dask handshake: {type(e).__name__}); check the address and port (the "
+            "scheduler's, 8786 by default, not its dashboard's)") from None
     return client, True
+
+
+def _probe_scheduler(address, security, connect_timeout):
+    """Connect to ``address`` and hang up, in a thread of its own (this one may run an
+    event loop: a notebook): the errors of a scheduler that is unreachable or that is no
+    scheduler, raised before a Client exists (a Client that failed to start prints a
+    traceback when it is collected)."""
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+
+    from distributed import Security
+    from distributed.comm import connect
+
+    args = (security or Security()).get_connection_args("client")
+
+    async def probe():
+        comm = await connect(address, timeout=connect_timeout, **args)
+        await comm.close()
+
+    with ThreadPoolExecutor(1, thread_name_prefix="ascent-opt-probe") as pool:
+        pool.submit(asyncio.run, probe()).result()
 
 
 def _run_dask(jobs, task, method, scheduler, timeout, done, security=None,

@@ -203,3 +203,36 @@ def test_a_tls_cluster_gives_the_table_of_a_local_run(tls_files, tmp_path, capsy
     import json
 
     assert status == 0 and strip(json.loads(out)["rows"]) == strip(local.rows)
+
+
+def test_a_server_that_is_no_scheduler_is_one_line(tmp_path, capsys):
+    """An HTTP server at the address (a dashboard's port): one line saying it is no
+    scheduler, at once, and no traceback of a half-started Client."""
+    import socket
+    import threading
+
+    listener = socket.create_server(("127.0.0.1", 0))
+    port = listener.getsockname()[1]
+
+    def answer():
+        for _ in range(2):  # the probe, and nothing else should come
+            try:
+                conn, _ = listener.accept()
+            except OSError:
+                return
+            with conn:
+                conn.sendall(b"HTTP/1.1 400 Bad Request\r\ncontent-length: 0\r\n\r\n")
+
+    threading.Thread(target=answer, daemon=True).start()
+    study_file = tmp_path / "s.toml"
+    study_file.write_text(SIM_STUDY)
+    try:
+        status, err, seconds = one_line_error(
+            capsys, ["sweep", str(study_file), "--scheduler", f"tcp://127.0.0.1:{port}"])
+    finally:
+        listener.close()
+    assert status == 2 and "the server there is not a Dask scheduler" in err and seconds < 5
+    import gc
+
+    gc.collect()
+    assert capsys.readouterr().err == ""
