@@ -929,13 +929,18 @@ class _StoreLock:
                 fd = os.open(self.path, os.O_RDWR | os.O_CREAT | (0 if fcntl else os.O_EXCL),
                              0o666)
             except FileExistsError:
-                raise self._held() from None
+                raise self._held(stale_hint=True) from None
             if fcntl is not None:
                 try:
                     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                except OSError:
+                except BlockingIOError:
                     os.close(fd)
                     raise self._held() from None
+                except OSError as e:  # a file system without locks (some network ones)
+                    os.close(fd)
+                    raise ProblemError(f"store {str(self.store)!r}: its lock file "
+                                       f"{str(self.path)!r} cannot be locked ({e.strerror}); "
+                                       "put the store on a local disk") from None
                 try:  # the file may have been removed by its last holder meanwhile
                     same = os.path.samestat(os.fstat(fd), os.stat(self.path))
                 except FileNotFoundError:
@@ -948,16 +953,19 @@ class _StoreLock:
         os.ftruncate(self.fd, 0)
         os.write(self.fd, f"{os.getpid()}\n".encode())
 
-    def _held(self):
+    def _held(self, stale_hint=False):
+        """The error of a store whose lock another study holds."""
         try:
             pid = self.path.read_text().strip()
         except OSError:
             pid = ""
         who = f" (process {pid})" if pid.isdigit() else ""
+        stale = ("; if that study no longer runs (killed), remove the lock file"
+                 if stale_hint else "")
         return ProblemError(
             f"store {str(self.store)!r} is being written by another study{who}, which holds "
             f"its lock {str(self.path)!r}; wait for it to finish or give another store "
-            "(one study writes a store at a time; read_table may read it meanwhile)")
+            f"(one study writes a store at a time; read_table may read it meanwhile){stale}")
 
     def release(self):
         """Give the lock up (the lock file removed first, while still held)."""

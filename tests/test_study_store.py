@@ -85,10 +85,15 @@ def test_a_store_with_two_rows_of_a_case_is_read_as_the_later(ascent200, tmp_pat
     assert len(store.read_text().splitlines()) == 4
 
 
-def test_a_second_study_on_a_held_store_is_refused(ascent200, tmp_path, capsys):
+@pytest.mark.parametrize("lock", ["flock", "exclusive file"])
+def test_a_second_study_on_a_held_store_is_refused(ascent200, tmp_path, capsys, monkeypatch,
+                                                   lock):
     """While one study runs on a store (here in a thread, blocked in its first case), a
     second one (the library or the command line) is refused naming the store; a reader
-    meanwhile sees the finished rows; once the first ends, the store is free."""
+    meanwhile sees the finished rows; once the first ends, the store is free. The same
+    where ``fcntl`` is missing (the lock is then a file created exclusively)."""
+    if lock == "exclusive file":
+        monkeypatch.setitem(sys.modules, "fcntl", None)  # import fcntl: ImportError
     store = tmp_path / "store.csv"
     RELEASE.clear()
     first = {}
@@ -102,6 +107,7 @@ def test_a_second_study_on_a_held_store_is_refused(ascent200, tmp_path, capsys):
         with pytest.raises(ProblemError, match="being written by another study") as e:
             study(ascent200, VARY, task=blocking, store=store)
         assert f"store {str(store)!r}" in str(e.value) and f"process {os.getpid()}" in str(e.value)
+        assert ("remove the lock file" in str(e.value)) == (lock == "exclusive file")
         assert read_table(store) == []  # the header, no case finished yet
         study_file = tmp_path / "s.toml"
         study_file.write_text('problem = "ascent200"\ntask = "simulate"\n[vary]\n'
@@ -113,6 +119,7 @@ def test_a_second_study_on_a_held_store_is_refused(ascent200, tmp_path, capsys):
         RELEASE.set()
         thread.join(60)
     assert [r["q"] for r in first["result"].rows] == [1.0, 2.0, 3.0]
+    assert not (tmp_path / "store.csv.lock").exists()
     assert study(ascent200, VARY, task=blocking, store=store).summary()["ran"] == 0
 
 
