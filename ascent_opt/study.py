@@ -972,8 +972,14 @@ class _StoreLock:
         if self.fd is None:
             return
         self.path.unlink(missing_ok=True)
+        try:
+            import fcntl
+
+            fcntl.flock(self.fd, fcntl.LOCK_UN)  # also for a copy a child process kept
+        except ImportError:
+            pass
         _HELD_LOCKS.discard(self.fd)
-        os.close(self.fd)  # closing the last descriptor releases a flock
+        os.close(self.fd)
         self.fd = None
 
 
