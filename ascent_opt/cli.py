@@ -238,8 +238,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, default=None, metavar="S",
                    help="seconds per case; a case past it is failed and its worker replaced")
     p.add_argument("--out", metavar="FILE.csv", type=Path,
-                   help="the store: each finished case is appended as it finishes; running "
-                   "again with the same file runs only the cases not in it")
+                   help="the store: each finished case is appended as it finishes (one row "
+                   "per case); running again with the same file runs only the cases not in "
+                   "it; one sweep writes a store at a time (FILE.csv.lock)")
     p.add_argument("--retry-failed", action="store_true",
                    help="with --out: also run again the stored cases that failed (their new "
                    "rows replace them)")
