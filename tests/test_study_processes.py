@@ -50,7 +50,9 @@ def started_sweep(tmp_path):
     while len(parent.children()) < 2 and time.monotonic() < deadline:
         time.sleep(0.02)
     workers = parent.children()
-    assert len(workers) == 2, proc.stderr.read() if proc.poll() is not None else ""
+    if len(workers) != 2:
+        proc.kill()
+        pytest.fail(f"the sweep did not start 2 workers: {proc.communicate()[1]}")
     return proc, parent, workers
 
 
@@ -129,3 +131,38 @@ def test_a_worker_whose_parent_is_already_gone_ends_at_once():
     p.start()
     p.join(10)
     assert p.exitcode == 1
+
+
+def test_spawned_workers_end_with_their_study_too(tmp_path):
+    """Where workers are spawned (here: another thread runs, as in a Jupyter kernel), they
+    too end when the study's process is killed."""
+    (tmp_path / "sleepy_tasks.py").write_text(
+        "import time\n\ndef sleepy(problem):\n    time.sleep(30)\n    return {}\n")
+    script = textwrap.dedent("""
+        import threading
+        from ascent_opt import load_problem
+        from ascent_opt.study import study
+        from sleepy_tasks import sleepy
+        threading.Thread(target=threading.Event().wait, daemon=True).start()
+        study(load_problem("ascent200"), {"limits.max_dynamic_pressure": [1.0, 2.0]},
+              task=sleepy, workers=2)
+    """)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), *sys.path])}
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env, cwd=tmp_path)
+    parent = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 60
+    workers = []
+    while time.monotonic() < deadline:  # the spawned workers, not the resource tracker
+        workers = [c for c in parent.children() if "spawn_main" in " ".join(c.cmdline())]
+        if len(workers) == 2:
+            break
+        time.sleep(0.05)
+    try:
+        assert len(workers) == 2
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(30)
+        assert wait_gone(workers, 5.0) is not None
+    finally:
+        proc.kill()
+        for w in alive(workers):
+            w.kill()
