@@ -258,7 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run the cases on a Dask cluster (tcp://host:8786, tls://host:8786; "
                    "workers started with --nthreads 1) instead of local processes; the "
                    "scheduler and its workers must be trusted (cases and results are pickles)")
-    p.add_argument("--connect-timeout", type=float, default=5.0, metavar="S",
+    p.add_argument("--connect-timeout", type=float, default=None, metavar="S",
                    help="seconds to wait for the connection to --scheduler (default 5)")
     p.add_argument("--tls-ca-file", type=Path, metavar="FILE",
                    help="with a tls:// --scheduler: the cluster's CA certificate (PEM)")
@@ -633,9 +633,13 @@ def _cmd_sweep(args) -> int:
     if args.sensitivities and spec["task"] != "solve":
         raise _BadInput(f"--sensitivities needs a solve study; {spec['name']} has task = "
                         f"{spec['task']!r}")
-    if not (args.connect_timeout > 0 and math.isfinite(args.connect_timeout)):
-        raise _BadInput(f"--connect-timeout {args.connect_timeout:g}: must be a positive "
-                        "number of seconds")
+    connect_timeout = 5.0 if args.connect_timeout is None else args.connect_timeout
+    if not (connect_timeout > 0 and math.isfinite(connect_timeout)):
+        raise _BadInput(f"--connect-timeout {connect_timeout:g}: must be a positive number "
+                        "of seconds")
+    if args.connect_timeout is not None and args.scheduler is None:
+        raise _BadInput("--connect-timeout needs --scheduler (it is the wait for the "
+                        "connection to a Dask scheduler)")
     try:
         with _sigterm_stops_the_sweep():
             result = study(spec["problem"], spec["vary"], spec["design"], spec["n"],
@@ -644,7 +648,7 @@ def _cmd_sweep(args) -> int:
                            sensitivities=args.sensitivities, scheduler=args.scheduler,
                            reuse=not args.no_reuse, retry_failed=args.retry_failed,
                            security=_tls_security(args),
-                           connect_timeout=args.connect_timeout)
+                           connect_timeout=connect_timeout)
     except _Terminated:
         print(f"{PROG}: terminated", file=sys.stderr, flush=True)
         return EXIT_TERMINATED

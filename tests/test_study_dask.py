@@ -139,7 +139,9 @@ def test_bad_security_arguments_are_refused(tmp_path, capsys):
                            "--tls-cert", "c.pem"], "--tls-ca-file ca.pem: no such file"),
                          (["--scheduler", "tls://h:1", "--tls-ca-file", str(study_file),
                            "--tls-cert", str(study_file)], "cannot be loaded"),
-                         (["--connect-timeout", "0"], "--connect-timeout 0")]:
+                         (["--scheduler", "tcp://h:1", "--connect-timeout", "0"],
+                          "--connect-timeout 0"),
+                         (["--connect-timeout", "2"], "--connect-timeout needs --scheduler")]:
         status, err, _ = one_line_error(capsys, ["sweep", str(study_file), *flags])
         assert status == 2 and words in err
 
