@@ -166,3 +166,29 @@ def test_spawned_workers_end_with_their_study_too(tmp_path):
         proc.kill()
         for w in alive(workers):
             w.kill()
+
+
+def test_batch_flight_workers_end_with_their_process(tmp_path):
+    """``simulate_batch(workers=2)`` forks a process for a share of the flights: killing
+    the batch's process leaves it flying nothing on."""
+    script = textwrap.dedent("""
+        from ascent_opt import load_problem
+        from ascent_opt.simulation.batch import simulate_batch
+        base = load_problem("two_stage")
+        simulate_batch([base] * 4000, jit=False, workers=2)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], cwd=tmp_path)
+    parent = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 120
+    while not parent.children() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = parent.children()
+    try:
+        assert len(workers) == 1
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(30)
+        assert wait_gone(workers, 5.0) is not None
+    finally:
+        proc.kill()
+        for w in alive(workers):
+            w.kill()

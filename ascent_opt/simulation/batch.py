@@ -50,6 +50,7 @@ that does not advance, an impossible flight) is flown again alone by :func:`simu
 its numbers come from that trajectory (``BatchResult.alone`` marks it).
 """
 
+import os
 import tempfile
 import warnings
 from dataclasses import dataclass
@@ -58,7 +59,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ..forking import fork_context
+from ..forking import die_with_parent, fork_context
 from ..models import dynamics
 from ..models.aero import drag_ratio
 from ..problem import Problem
@@ -224,12 +225,14 @@ class _Share:
     def __init__(self, fork, contexts, series, lo, hi):
         self.args = (contexts, series, lo, hi)
         self.conn, child = fork.Pipe(duplex=False)
-        self.proc = fork.Process(target=self._main, args=(child, *self.args), daemon=True)
+        self.proc = fork.Process(target=self._main, args=(child, os.getpid(), *self.args),
+                                 daemon=True)
         self.proc.start()
         child.close()
 
     @staticmethod
-    def _main(conn, contexts, series, lo, hi):
+    def _main(conn, parent_pid, contexts, series, lo, hi):
+        die_with_parent(parent_pid)  # a killed batch leaves no flights flying on
         try:
             conn.send(_fly_share(contexts, series, lo, hi))
         finally:
