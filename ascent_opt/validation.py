@@ -172,17 +172,25 @@ def angle_or_inf(field, value):
 MAX_FILE_SIZE = 1 << 20
 
 
-def read_toml(path, what):
-    """The TOML file at ``path`` as a dict; any failure is a ProblemError naming the file as
-    ``"{what} file"`` (``what``: "problem", "study", ...). Only a regular file of at most
-    ``MAX_FILE_SIZE`` bytes of UTF-8 is read (a directory, FIFO or device is refused, and a
-    FIFO is never waited on)."""
+#: Kernel pseudo file systems: what looks like a regular file there (``/proc/self/environ``)
+#: is the state of a process or of the system, never an input file.
+PSEUDO_FILE_SYSTEMS = ("/proc", "/sys", "/dev")
+
+
+def read_bytes(path, what, expect="file"):
+    """The bytes of the input file at ``path``; any failure is a ProblemError naming the file
+    as ``"{what} file"`` and never quoting its contents. Only a regular file of at most
+    ``MAX_FILE_SIZE`` bytes outside the kernel's pseudo file systems (``/proc``, ``/sys``,
+    ``/dev``) is read; a directory, FIFO or device is refused (a FIFO is never waited on).
+    ``expect`` names what the file should be, for the fix (``".toml file"``)."""
     limit = f"{MAX_FILE_SIZE / 2**20:g} MiB"
     try:  # O_NONBLOCK: opening a FIFO must not wait for a writer
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
     except OSError as e:
         raise ProblemError(f"{what} file '{path}' cannot be read ({e.strerror}); check that it "
                            "exists and is readable") from None
+    except (TypeError, ValueError) as e:  # a NUL byte in the name
+        raise ProblemError(f"{what} file {show(str(path))} cannot be opened ({e})") from None
     try:
         mode = os.fstat(fd).st_mode
         if not stat.S_ISREG(mode):
@@ -190,7 +198,12 @@ def read_toml(path, what):
                     else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
                     else "not a regular file")
             raise ProblemError(f"{what} file '{path}' is {kind}: give the path of a regular "
-                               ".toml file")
+                               f"{expect}")
+        pseudo = _pseudo_file_system(path)
+        if pseudo:
+            raise ProblemError(f"{what} file '{path}' is in {pseudo}, the kernel's view of "
+                               f"processes and devices, not a regular file: give the path of a "
+                               f"regular {expect}")
         with os.fdopen(fd, "rb", closefd=False) as f:
             raw = f.read(MAX_FILE_SIZE + 1)
     except OSError as e:
@@ -199,10 +212,39 @@ def read_toml(path, what):
         os.close(fd)
     if len(raw) > MAX_FILE_SIZE:
         raise ProblemError(f"{what} file '{path}' is larger than the {limit} limit: a {what} "
-                           "file is a few kB of TOML; check that this is the right file")
+                           "file is a few kB; check that this is the right file")
+    return raw
+
+
+def _pseudo_file_system(path):
+    """The pseudo file system (``"/proc"``...) the resolved ``path`` lies in, or ``""``."""
+    real = os.path.realpath(path)
+    return next((root for root in PSEUDO_FILE_SYSTEMS
+                 if real == root or real.startswith(root + os.sep)), "")
+
+
+def referenced_file(source, name, field):
+    """The path of a file that the input file ``source`` names (``field`` names the key, for
+    the errors): relative to the folder of ``source``, as the file's author sees it, whatever
+    the working directory. The file is read with :func:`read_bytes`."""
+    if not isinstance(name, str) or not name or "\x00" in name:
+        raise ProblemError(f"{field} = {show(name)}: give the path of a file, relative to "
+                           f"{os.fspath(source)!r}")
+    return os.path.join(os.path.dirname(os.fspath(source)), os.path.expanduser(name))
+
+
+def read_toml(path, what):
+    """The TOML file at ``path`` as a dict; any failure is a ProblemError naming the file as
+    ``"{what} file"`` (``what``: "problem", "study", ...). Only a regular file of at most
+    ``MAX_FILE_SIZE`` bytes of UTF-8 is read (:func:`read_bytes`: a directory, FIFO, device
+    or file of ``/proc`` is refused, and a FIFO is never waited on)."""
+    raw = read_bytes(path, what, ".toml file")
     try:
         return tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+    except UnicodeDecodeError as e:
+        raise ProblemError(f"{path}: not valid TOML: 'utf-8' codec cannot decode the byte at "
+                           f"position {e.start} ({e.reason})") from None
+    except tomllib.TOMLDecodeError as e:
         raise ProblemError(f"{path}: not valid TOML: {e}") from None
     except ValueError:  # int() refuses integers beyond 4300 digits
         raise ProblemError(f"{path}: not valid TOML: an integer of more digits than Python reads "

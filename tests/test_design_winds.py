@@ -182,9 +182,11 @@ file = "profile.csv"
     ('[[case]]\nkind = "sonde"\n', {}, r"#1 kind = 'sonde'"),
     ('[[case]]\nname = "hi"\npeak_altitude = -3\n', {}, r"#1 'hi'.*wind.peak_altitude = -3 m"),
     ('[[case]]\nkind = "table"\nfile = "p.csv"\n', {"p.csv": "h,e,n\n0,1,2\n"},
-     r"p.csv has columns"),
+     r"'p.csv': the header row must name the columns altitude_m, east_m_s, north_m_s "
+     r"\(in any order\); its 3 cells lack altitude_m, east_m_s, north_m_s"),
     ('[[case]]\nkind = "table"\nfile = "p.csv"\n',
-     {"p.csv": "altitude_m,east_m_s,north_m_s\n0,1,2\n10,x,2\n"}, r"line 3 east_m_s = 'x'"),
+     {"p.csv": "altitude_m,east_m_s,north_m_s\n0,1,2\n10,x,2\n"},
+     r"line 3 east_m_s: must be a number"),
     ('wind = 3\n', {}, r"unknown key 'wind'"),
     ('', {}, r"no \[\[case\]\]"),
     ('[[case]\n', {}, r"not valid TOML"),

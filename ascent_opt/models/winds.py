@@ -23,6 +23,7 @@ References
 """
 
 import csv
+import io
 import math
 import os
 from dataclasses import dataclass, fields, replace
@@ -37,7 +38,9 @@ from ..validation import (
     one_of,
     plain_numbers,
     positive,
+    read_bytes,
     read_toml,
+    referenced_file,
     show,
     table_rows,
     text,
@@ -298,33 +301,56 @@ def design_cases(**design_fields) -> tuple["DesignWind", ...]:
                  for d in DIRECTIONS)
 
 
-def _csv_table(file, where):
+def _csv_table(source, name, where):
+    """The ``(altitude, east, north)`` rows of the CSV file ``name`` that the wind-case file
+    ``source`` refers to (relative to its folder). A regular file only (:func:`read_bytes`);
+    the errors name the line and the column but never quote the file's text, which may be
+    anything (``file = "/etc/passwd"``)."""
     columns = ("altitude_m", "east_m_s", "north_m_s")
-    if file.is_dir():
-        raise ProblemError(f"{where}: file = {show(str(file))} is a directory, not a CSV file")
-    if not file.is_file():
-        raise ProblemError(f"{where}: file = {show(str(file))} does not exist")
-    with open(file, newline="") as stream:
-        reader = csv.DictReader(stream)
-        header = [c.strip() for c in reader.fieldnames or []]
-        if sorted(header) != sorted(columns):
-            raise ProblemError(f"{where}: {file.name} has columns {show(header)}; the header "
-                               f"row must name {', '.join(columns)}")
-        reader.fieldnames = header
-        rows = []
-        for row in reader:
-            line = f"{where}: {file.name} line {reader.line_num}"
-            if None in row:  # cells beyond the header's three
-                raise ProblemError(f"{line}: {3 + len(row[None])} cells under a header of 3")
-            rows.append(tuple(_number(f"{line} {c}", row[c]) for c in columns))
-        return tuple(rows)
+    path = referenced_file(source, name, "file")
+    label = show(name)
+    content = _csv_text(read_bytes(path, "wind-profile", ".csv file"), label)
+    try:
+        lines = list(csv.reader(io.StringIO(content, newline="")))
+    except csv.Error as e:  # a NUL byte, a field beyond the csv module's limit
+        raise ProblemError(f"{label}: not a CSV file ({e})") from None
+    header = [c.strip() for c in lines[0]] if lines else []
+    if sorted(header) != sorted(columns):
+        missing = [c for c in columns if c not in header]
+        one = len(header) == 1
+        lack = (f"lack{'s' * one} {', '.join(missing)}" if missing
+                else "name other columns too")
+        cells = f"{len(header)} cell{'' if one else 's'}"
+        raise ProblemError(f"{label}: the header row must name the columns {', '.join(columns)}"
+                           f" (in any order); its {cells} {lack}")
+    rows = []
+    for number, cells in enumerate(lines[1:], start=2):
+        if not any(c.strip() for c in cells):
+            continue  # a blank line
+        if len(cells) != len(columns):
+            raise ProblemError(f"{label} line {number}: {len(cells)} cells under a header of "
+                               f"{len(columns)}")
+        row = dict(zip(header, cells, strict=True))
+        rows.append(tuple(_number(f"{label} line {number} {c}", row[c]) for c in columns))
+    return tuple(rows)
+
+
+def _csv_text(raw, label):
+    """The text of a CSV file's bytes (UTF-8, with or without a byte-order mark)."""
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ProblemError(f"{label}: not a CSV file of UTF-8 text (byte at position "
+                           f"{e.start} cannot be decoded)") from None
 
 
 def _number(field, cell):
+    """A cell as a finite number; the message does not quote a cell that is not one."""
     try:
-        return finite(field, float(cell))
+        value = float(cell)
     except (TypeError, ValueError):
-        raise ProblemError(f"{field} = {show(cell)}: must be a number") from None
+        raise ProblemError(f"{field}: must be a number") from None
+    return finite(field, value)
 
 
 def _case(table, i, path):
@@ -347,8 +373,7 @@ def _case(table, i, path):
         if ("rows" in case) == ("file" in case):
             raise ProblemError("give either rows = [[h, east, north], ...] or file = "
                                "\"profile.csv\", not both or neither")
-        rows = case["rows"] if "rows" in case else _csv_table(
-            path.parent / text("file", case["file"]), where)
+        rows = case["rows"] if "rows" in case else _csv_table(path, case["file"], where)
         return MeasuredWind(name=case.get("name", f"case {i}"), table=rows)
     except ProblemError as e:
         message = str(e)
