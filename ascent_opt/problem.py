@@ -467,12 +467,7 @@ class Problem:
                     f"{tg.eccentricity:g} puts the perigee {rp - self.earth.radius:.4g} m below "
                     "the surface; raise the semi-major axis or lower the eccentricity")
         if tg.inclination is not None and self._orbital:
-            lat = abs(self.site.latitude)
-            if min(tg.inclination, 180.0 - tg.inclination) < lat - 1e-9:
-                raise ProblemError(
-                    f"target.inclination = {tg.inclination:g} deg is below the site latitude "
-                    f"{lat:g} deg: not reachable by a direct ascent (no dogleg); raise the "
-                    "inclination or launch nearer the equator")
+            _check_inclination(tg.inclination, self.site.latitude)
 
     @property
     def _orbital(self):
@@ -482,6 +477,26 @@ class Problem:
     def replace(self, **changes):
         """A copy with fields changed (validated again)."""
         return replace(self, **changes)
+
+
+def _check_inclination(inclination, latitude):
+    """A direct ascent (no dogleg) from latitude L reaches the inclinations L <= i <= 180 - L
+    (deg): a prograde orbit at least as inclined as the site's latitude, a retrograde one
+    whose mirror 180 - i is."""
+    lat = abs(latitude)
+    reach = (f"from latitude {lat:g} deg a direct ascent (no dogleg) reaches "
+             f"{lat:g} <= i <= {180.0 - lat:g} deg")
+    if inclination < lat - 1e-9:
+        raise ProblemError(
+            f"target.inclination = {inclination:g} deg is below the site latitude {lat:g} deg: "
+            f"not reachable by a direct ascent: {reach}; raise the inclination or launch "
+            "nearer the equator")
+    if 180.0 - inclination < lat - 1e-9:
+        raise ProblemError(
+            f"target.inclination = {inclination:g} deg (retrograde): its mirror 180 - i = "
+            f"{180.0 - inclination:g} deg is below the site latitude {lat:g} deg, not reachable "
+            f"by a direct ascent: {reach}; lower the inclination to {180.0 - lat:g} deg or "
+            "less, or launch nearer the equator")
 
 
 def _bounds(name, pair, lo, hi, unit):

@@ -230,7 +230,7 @@ def referenced_file(source, name, field):
     if not isinstance(name, str) or not name or "\x00" in name:
         raise ProblemError(f"{field} = {show(name)}: give the path of a file, relative to "
                            f"{os.fspath(source)!r}")
-    return os.path.join(os.path.dirname(os.fspath(source)), os.path.expanduser(name))
+    return os.path.join(os.path.dirname(os.fspath(source)), name)
 
 
 def read_toml(path, what):

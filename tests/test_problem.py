@@ -387,3 +387,25 @@ def test_every_model_name_has_a_model():
     from ascent_opt.problem import MODELS
 
     assert MODELS == tuple(dynamics.MODELS) == tuple(dynamics.DEFAULTS)
+
+
+@pytest.mark.parametrize("inclination, ok", [(62.9, True), (117.1, True), (90.0, True),
+                                             (150.0, False), (117.2, False), (62.8, False)])
+def test_reachable_inclinations_from_a_latitude_lie_between_l_and_180_minus_l(inclination, ok):
+    """From 62.9 deg N a direct ascent reaches 62.9 <= i <= 117.1 deg; a retrograde orbit is
+    refused because its mirror 180 - i lies below the latitude, and the message says so."""
+    leo = load_problem("two_stage_leo")
+    target = Target(perigee_altitude=200e3, apogee_altitude=200e3, inclination=inclination)
+    if ok:
+        assert leo.replace(target=target).target.inclination == inclination
+    elif inclination > 90:
+        mirror = f"{180 - inclination:g}"
+        with pytest.raises(ProblemError, match=(
+                rf"target.inclination = {inclination:g} deg \(retrograde\): its mirror 180 - i "
+                rf"= {mirror} deg is below the site latitude 62.9 deg.*reaches 62.9 <= i <= "
+                r"117.1 deg; lower the inclination to 117.1 deg or less")):
+            leo.replace(target=target)
+    else:
+        with pytest.raises(ProblemError, match=r"target.inclination = 62.8 deg is below the "
+                                               r"site latitude 62.9 deg"):
+            leo.replace(target=target)
