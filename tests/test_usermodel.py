@@ -264,6 +264,10 @@ def _rates(**changes):
                                                   r"steering angle"),
     ({"controls": {"throttle": "-", "theta": 3}}, r"controls\['theta'\] = 3: must be a unit"),
     ({"name": "my plane"}, r"name = 'my plane': must be a Python identifier"),
+    ({"initial": {"x": 1.0}}, r"initial = \{'x': 1.0\}: no states other than the roles "
+                              r"\(altitude, velocity, downrange, mass\) are defined"),
+    ({"states": {}}, r"states = \{\}: no states are defined; give at least one"),
+    ({"controls": {}}, r"controls = \{\}: no controls are defined"),
 ])
 def test_bad_definitions_name_the_field(changes, message):
     args = {"name": "bad_plane", "states": STATES, "controls": CONTROLS,

@@ -235,6 +235,11 @@ def define_model(name: str, *, states, controls, equations, altitude, velocity, 
         raise ProblemError(f"states and controls both name {', '.join(map(repr, clash))}")
     others = [s for s in state_names if s not in (*roles, MASS)]
     given = dict(initial or {})
+    if given and not others:
+        raise ProblemError(
+            f"initial = {show(given)}: no states other than the roles (altitude, velocity, "
+            "downrange, mass) are defined, and the roles start from the problem's [initial] "
+            "section; leave initial out, or declare the state it sets in states")
     for key in given:
         _one_of("initial", key, others, "state that is no role")
     start = tuple((s, _number(f"initial[{s!r}]", given.get(s, 0.0))) for s in others)
@@ -293,8 +298,10 @@ class _Named(dict):
         self.what = what
 
     def __missing__(self, key):
+        listed = f"the {self.what} are {', '.join(self)}" if self else (
+            f"no {self.what} are defined")
         raise ProblemError(f"equations read {self.what[0]}[{key!r}]: there is no such "
-                           f"{self.what[:-1]}; the {self.what} are {', '.join(self)}")
+                           f"{self.what[:-1]}; {listed}")
 
 
 @lru_cache(maxsize=64)
@@ -442,7 +449,10 @@ def _signals(what, spec, allow_empty=False, labels=None):
     """Signals from ``{name: unit}`` or ``{name: (unit, label)}``; without a label, the one
     in ``labels`` or the name."""
     labels = labels or {}
-    if not isinstance(spec, dict) or not (spec or allow_empty):
+    if isinstance(spec, dict) and not (spec or allow_empty):
+        raise ProblemError(f"{what} = {{}}: no {what} are defined; give at least one, e.g. "
+                           "{'y': 'm', 'vy': ('m/s', 'climb rate')}")
+    if not isinstance(spec, dict):
         raise ProblemError(f"{what} = {show(spec)}: must be a dict {{name: unit}} or "
                            "{name: (unit, label)}, e.g. {'y': 'm', 'vy': ('m/s', 'climb rate')}")
     rows = []
@@ -465,8 +475,10 @@ def _role_labels(*pairs):
 
 def _one_of(field, value, allowed, what):
     if not isinstance(value, str) or value not in allowed:
-        raise ProblemError(f"{field} = {show(value)}: no {what} of that name; the "
-                           f"{what.split()[0]}s are {', '.join(allowed)}")
+        kind = what.split()[0]
+        listed = (f"the {kind}s are {', '.join(allowed)}" if allowed
+                  else f"no {kind}s are defined")
+        raise ProblemError(f"{field} = {show(value)}: no {what} of that name; {listed}")
     return value
 
 
