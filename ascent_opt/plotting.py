@@ -689,22 +689,22 @@ def plot_problem(problem, fig=None):
         (ax_cd, ax_t), (ax_rho, ax_a) = fig.subplots(2, 2)
         mach = np.linspace(0.0, 6.0, 601)
         for k, stage in enumerate(problem.vehicle.stages):
-            c = _color(k)
+            c, name = _color(k), literal(stage.name)  # a user's name, never mathtext
             cd_of = drag_coefficient_model(stage.drag_coefficient)
             cd = np.array([float(cd_of(m)) for m in mach])
-            ax_cd.plot(mach, cd, color=c, label=stage.name, lw=1.6 + 1.2 * (k == 0))
+            ax_cd.plot(mach, cd, color=c, label=name, lw=1.6 + 1.2 * (k == 0))
             if not np.isscalar(stage.drag_coefficient):
                 tab = np.asarray(stage.drag_coefficient, float)
                 ax_cd.plot(tab[:, 0], tab[:, 1], "o", color=c, ms=5, mfc="white",
-                           label=f"{stage.name}: table")
+                           label=f"{name}: table")
             negative = mach[cd < 0]
             if negative.size:
-                ax_cd.text(0.98, 0.04 + 0.08 * k, f"{stage.name}: C_D < 0 for Mach "
+                ax_cd.text(0.98, 0.04 + 0.08 * k, f"{name}: C_D < 0 for Mach "
                            f"{negative[0]:.2f}-{negative[-1]:.2f}", transform=ax_cd.transAxes,
                            ha="right", color="C3", fontweight="bold")
             p_amb = np.asarray(problem.atmosphere.pressure(h), float).ravel()
             ax_t.plot(h * 1e-3, np.asarray(thrust(1.0, stage.thrust_vac, stage.exit_area, p_amb),
-                                           float).ravel() * 1e-3, color=c, label=stage.name)
+                                           float).ravel() * 1e-3, color=c, label=name)
         ax_cd.axhline(0.0, color="0.3", lw=0.8)
         if problem.atmosphere.has_air:
             ax_rho.semilogy(h * 1e-3, np.asarray(problem.atmosphere.density(h), float).ravel())
