@@ -14,6 +14,7 @@ from .airframe import Airframe
 from .earth import Earth, LaunchSite
 from .models import dynamics
 from .models.atmosphere import Atmosphere
+from .reachable import check_reachable
 from .validation import (
     ProblemError,
     angle_or_inf,
@@ -407,6 +408,7 @@ class Problem:
                 f"limits.max_gimbal_angle = {self.limits.max_gimbal_angle:g} deg needs airframe "
                 "data to compute the trim gimbal angle: give the stages that fly in the air a "
                 "[vehicle.stages.airframe] table, or remove the limit")
+        check_reachable(self)  # limits and targets no flight can meet
 
     def _check_start(self):
         """The stop altitude lies above the start (the flat model's initial altitude, the pad);

@@ -373,14 +373,15 @@ def test_axial_load_factor_limit_3_is_active_and_holds_between_nodes(n3):
 
 INFEASIBLE = {
     "q_2kPa": {"max_dynamic_pressure": 2e3},
-    # the throttle floor alone gives n = 0.3 * 1.6 = 0.48 > 0.4 at lift-off
-    "n_0.4": {"max_axial_load_factor": 0.4},
+    # below the throttle floor's n = 0.3 * 1.6 = 0.48 at lift-off the problem is refused at
+    # load (tests/test_reachable.py); 0.5 passes that bound but cannot climb
+    "n_0.5": {"max_axial_load_factor": 0.5},
 }
 
 
 @pytest.mark.parametrize("case", sorted(INFEASIBLE))
 def test_infeasible_limits_are_failure_data(ascent, case):
-    """Measured (HS 30): Infeasible_Problem_Detected after 430 (q) and 135 (n) iterations."""
+    """Measured (HS 30): Infeasible_Problem_Detected after 430 (q) and 146 (n) iterations."""
     problem = with_limits(ascent, **INFEASIBLE[case])
     sol = solve(problem, HermiteSimpson(30), continuation="never", resimulate=False)
     print(case, sol.status, sol.iterations, sol.diagnosis)
@@ -393,7 +394,7 @@ def test_infeasible_limits_are_failure_data(ascent, case):
 
 
 def test_raise_on_failure_raises_solve_error_with_the_solution(ascent):
-    problem = with_limits(ascent, max_axial_load_factor=0.4)
+    problem = with_limits(ascent, max_axial_load_factor=0.5)
     with pytest.raises(SolveError) as info:
         solve(problem, HermiteSimpson(30), continuation="never", resimulate=False,
               raise_on_failure=True)
