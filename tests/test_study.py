@@ -55,19 +55,19 @@ def echo(problem):
 
 
 def raising(problem):
-    if problem.limits.max_dynamic_pressure == 2.0:
-        raise ValueError("no good at q = 2")
+    if problem.limits.max_dynamic_pressure == 200.0:
+        raise ValueError("no good at q = 200")
     return echo(problem)
 
 
 def hanging(problem):
-    if problem.limits.max_dynamic_pressure == 2.0:
+    if problem.limits.max_dynamic_pressure == 200.0:
         time.sleep(600)
     return echo(problem)
 
 
 def dying(problem):
-    if problem.limits.max_dynamic_pressure == 2.0:
+    if problem.limits.max_dynamic_pressure == 200.0:
         os._exit(1)
     return echo(problem)
 
@@ -203,7 +203,7 @@ def test_workers_fork_unless_other_threads_run(ascent200):
 
     from ascent_opt.study import _pool_context
 
-    vary = {Q: [1.0, 2.0, 3.0]}
+    vary = {Q: [100.0, 200.0, 300.0]}
     serial = study(ascent200, vary, task=echo)
     alone = sys.platform.startswith("linux") and threading.active_count() == 1
     assert _pool_context().get_start_method() == ("fork" if alone else "spawn")
@@ -218,7 +218,7 @@ def test_workers_fork_unless_other_threads_run(ascent200):
         stop.set()
         other.join()
     assert untimed(forked.rows) == untimed(spawned.rows) == untimed(serial.rows)
-    assert [r["q"] for r in spawned.rows] == [1.0, 2.0, 3.0]
+    assert [r["q"] for r in spawned.rows] == [100.0, 200.0, 300.0]
 
 
 def test_simulate_task(ascent200, tmp_path):
@@ -231,25 +231,25 @@ def test_simulate_task(ascent200, tmp_path):
 
 
 @pytest.mark.parametrize("task, words, kwargs", [
-    (raising, "ValueError: no good at q = 2", {"workers": 1}),
-    (raising, "ValueError: no good at q = 2", {"workers": 2}),
+    (raising, "ValueError: no good at q = 200", {"workers": 1}),
+    (raising, "ValueError: no good at q = 200", {"workers": 2}),
     (hanging, "timed out after 2 s", {"workers": 2, "timeout": 2.0}),
     (hanging, "timed out after 1.5 s", {"workers": 1, "timeout": 1.5}),
     (dying, "worker process died (exit code 1)", {"workers": 2}),
 ])
 def test_faults_fail_their_case_and_spare_the_others(ascent200, task, words, kwargs):
-    result = study(ascent200, {Q: [1.0, 2.0, 3.0, 4.0, 5.0]}, task=task, **kwargs)
+    result = study(ascent200, {Q: [100.0, 200.0, 300.0, 400.0, 500.0]}, task=task, **kwargs)
     rows = result.rows
     assert [r["case"] for r in rows] == [0, 1, 2, 3, 4]
     assert rows[1]["success"] is False and words in rows[1]["error"]
-    assert [r["q"] for r in rows if r["case"] != 1] == [1.0, 3.0, 4.0, 5.0]
+    assert [r["q"] for r in rows if r["case"] != 1] == [100.0, 300.0, 400.0, 500.0]
     assert all(r["success"] and r["error"] == "" for r in rows if r["case"] != 1)
     assert result.summary()["failed"] == 1
 
 
 def _study_in_a_daemon(problem, queue):
     try:
-        study(problem, {Q: [1.0, 2.0]}, task=echo, workers=2)
+        study(problem, {Q: [100.0, 200.0]}, task=echo, workers=2)
         queue.put("ran")
     except ProblemError as e:
         queue.put(str(e))
@@ -282,23 +282,23 @@ def test_resume_runs_only_the_missing_cases(ascent200, tmp_path, monkeypatch):
     counter = tmp_path / "calls.txt"
     monkeypatch.setenv("STUDY_COUNTER", str(counter))
     store = tmp_path / "store.csv"
-    vary = {Q: [1.0, 2.0, 3.0, 4.0, 5.0]}
-    monkeypatch.setenv("STUDY_STOP_AT", "3.0")
+    vary = {Q: [100.0, 200.0, 300.0, 400.0, 500.0]}
+    monkeypatch.setenv("STUDY_STOP_AT", "300.0")
     with pytest.raises(KeyboardInterrupt):  # stopped at case 2: cases 0 and 1 stored
         study(ascent200, vary, task=counting, store=store)
     monkeypatch.delenv("STUDY_STOP_AT")
     assert [r["case"] for r in read_table(store)] == [0, 1]
     assert store.read_text().count("case,") == 1
     full = study(ascent200, vary, task=counting, store=store)
-    assert counter.read_text().split() == ["1.0", "2.0", "3.0", "4.0", "5.0"]  # each once
-    assert [r["q"] for r in full.rows] == [1.0, 2.0, 3.0, 4.0, 5.0]
+    assert counter.read_text().split() == ["100.0", "200.0", "300.0", "400.0", "500.0"]  # once
+    assert [r["q"] for r in full.rows] == [100.0, 200.0, 300.0, 400.0, 500.0]
     assert full.summary()["ran"] == 3
     again = study(ascent200, vary, task=counting, store=store, workers=2)
     assert again.summary()["ran"] == 0 and len(counter.read_text().split()) == 5
     assert untimed(again.rows) == untimed(full.rows)
     assert [r["case"] for r in read_table(store)] == [0, 1, 2, 3, 4]
     with pytest.raises(ProblemError, match="another study"):
-        study(ascent200, {Q: [1.0, 2.5, 3.0, 4.0, 5.0]}, task=counting, store=store)
+        study(ascent200, {Q: [100.0, 250.0, 300.0, 400.0, 500.0]}, task=counting, store=store)
 
 
 def test_a_store_keeps_only_the_same_studys_rows(ascent200, tmp_path):
@@ -307,7 +307,7 @@ def test_a_store_keeps_only_the_same_studys_rows(ascent200, tmp_path):
     were another study's, is refused before anything is written to it; a row cut off by a
     kill is run again."""
     store = tmp_path / "store.csv"
-    vary = {Q: [1.0, 2.0]}
+    vary = {Q: [100.0, 200.0]}
     study(ascent200, vary, task=echo, store=store)
     text = store.read_text()
     assert text.splitlines()[0].split(",").count("success") == 1
@@ -317,7 +317,7 @@ def test_a_store_keeps_only_the_same_studys_rows(ascent200, tmp_path):
                           ({"problem": heavier}, "problem"), ({"problem": drag}, "problem"),
                           ({"problem": set_path(ascent200, "limits.max_axial_load_factor", 4.0)},
                            "problem"),
-                          ({"vary": {Q: [1.0, 2.0], THRUST: [1.9e6]}}, "inputs")]:
+                          ({"vary": {Q: [100.0, 200.0], THRUST: [1.9e6]}}, "inputs")]:
         with pytest.raises(ProblemError, match="another study's") as e:
             study(**{"problem": ascent200, "vary": vary, "task": echo, "store": store,
                      **kwargs})
@@ -333,7 +333,7 @@ def test_a_store_keeps_only_the_same_studys_rows(ascent200, tmp_path):
     for cut in (text.rindex(","), len(text) - 10):  # the last row cut off mid-line
         store.write_text(text[:cut])
         again = study(ascent200, vary, task=echo, store=store)
-        assert again.summary()["ran"] == 1 and [r["q"] for r in again.rows] == [1.0, 2.0]
+        assert again.summary()["ran"] == 1 and [r["q"] for r in again.rows] == [100.0, 200.0]
         assert untimed(read_table(store)) == untimed(read_table(full))
     keyless = tmp_path / "to_csv.csv"
     again.to_csv(keyless)
@@ -627,8 +627,8 @@ def test_study_plots_show_the_succeeded_cases_and_any_input():
 
 def test_retry_failed_runs_the_stored_failures_again(ascent200, tmp_path, monkeypatch):
     store = tmp_path / "store.csv"
-    vary = {Q: [1.0, 2.0, 3.0]}
-    monkeypatch.setenv("STUDY_FAIL_AT", "2.0")
+    vary = {Q: [100.0, 200.0, 300.0]}
+    monkeypatch.setenv("STUDY_FAIL_AT", "200.0")
     first = study(ascent200, vary, task=flaky, store=store)
     assert [r["success"] for r in first.rows] == [True, False, True]
     monkeypatch.delenv("STUDY_FAIL_AT")
