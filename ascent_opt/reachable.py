@@ -43,7 +43,7 @@ from .validation import ProblemError
 #: this).
 DELTA_V_MARGIN = 0.02
 
-_START_OUTPUTS = ("thrust", "drag", "dynamic_pressure", "load_factor")
+_START_OUTPUTS = ("thrust", "drag", "dynamic_pressure")
 
 
 def check_reachable(problem):
@@ -63,20 +63,20 @@ def check_reachable(problem):
 
 def _start(problem):
     """``{output: value}`` of the model at the initial state with the thrust up at the lowest
-    throttle the first stage allows, with ``"eta"``, ``"mass"``, ``"x"``; None if no
-    limit needs it or the model lacks the outputs."""
+    throttle the first stage allows, with that throttle ``"eta"`` and the lift-off
+    ``"mass"`` (kg); None if no limit needs it or the model lacks the outputs."""
     lim = problem.limits
     if all(math.isinf(v) for v in (lim.max_load_factor, lim.max_axial_load_factor,
                                     lim.max_dynamic_pressure)):
         return None
-    from .models.binding import model_for
+    from .models import dynamics
     from .models.signals import names
 
-    model = model_for(problem)
+    stage = problem.vehicle.stages[0]
+    model = dynamics.MODELS[problem.model](problem, stage.drag_coefficient)  # as solve's
     outputs = names(model.outputs)
     if any(o not in outputs for o in _START_OUTPUTS) or "throttle" not in names(model.controls):
         return None
-    stage = problem.vehicle.stages[0]
     eta = float(stage.min_throttle)
     x0 = model.initial_state(problem)
     _, u = model.vertical_state(x0)
@@ -87,8 +87,7 @@ def _start(problem):
     except RuntimeError:  # a model that cannot be evaluated there: the solve will say why
         return None
     out = {o: float(values[o]) for o in _START_OUTPUTS}
-    return {**out, "eta": eta, "mass": float(problem.vehicle.liftoff_mass), "x": x0,
-            "model": model}
+    return {**out, "eta": eta, "mass": float(problem.vehicle.liftoff_mass)}
 
 
 def _up(x, digits=4):
