@@ -1148,7 +1148,7 @@ def load_study(name_or_path):
         "limits.max_dynamic_pressure" = [30000, 40000, 50000]
         "vehicle.stages[0].isp_vac" = {dist = "normal", mean = 300, sd = 3}
     """
-    from .problem import load_problem
+    from .problem import bundled_problems, load_problem
 
     path = resolve_study_path(name_or_path)
     where = f"study file '{path}'"
@@ -1166,9 +1166,10 @@ def load_study(name_or_path):
     ref = data["problem"]
     if not isinstance(ref, str) or not ref:
         raise bad("problem", f"{show(ref)}: give a bundled problem name or a .toml path")
-    local = path.parent / ref
+    local = path.parent / ref  # a path relative to the study file, never to the cwd
+    bundled = ref in bundled_problems() and not local.exists()
     try:
-        problem = load_problem(local if local.exists() or ref.endswith(".toml") else ref)
+        problem = load_problem(ref if bundled else local)
     except ProblemError as e:
         raise bad("problem", str(e)) from None
     task = data.get("task", "solve")

@@ -102,7 +102,7 @@ def test_a_file_that_is_not_csv_text_is_refused(tmp_path, content, match):
         load_wind_cases(_wind_case_file(tmp_path, "p.csv"))
 
 
-def test_a_relative_profile_resolves_beside_the_case_file_from_any_directory(
+def test_a_relative_profile_resolves_beside_the_case_file_and_may_have_a_bom_and_blanks(
         tmp_path, monkeypatch):
     folder = tmp_path / "cases"
     folder.mkdir()
@@ -125,3 +125,22 @@ def test_a_study_naming_a_system_file_as_its_problem_is_refused_without_quoting_
     message = str(info.value).replace(str(tmp_path), "")
     leaked = [p for p in _secrets(name) if p in message]
     assert not leaked, f"{message!r} quotes {leaked[:3]!r}"
+
+
+def test_a_study_problem_resolves_beside_the_study_file_not_the_working_directory(
+        tmp_path, monkeypatch):
+    """A reference that is neither beside the study file nor a bundled name is refused, even
+    when the working directory holds a file of that name."""
+    elsewhere = tmp_path / "cwd"
+    elsewhere.mkdir()
+    (elsewhere / "mine").write_text("name = 'x'\n")
+    monkeypatch.chdir(elsewhere)
+    folder = tmp_path / "studies"
+    folder.mkdir()
+    study = folder / "s.toml"
+    study.write_text('problem = "mine"\n[vary]\n"limits.max_dynamic_pressure" = [3e4]\n')
+    with pytest.raises(ProblemError, match=r"key problem: problem '.*studies.mine' is neither "
+                                           r"a file nor a bundled problem"):
+        load_study(study)
+    study.write_text('problem = "ascent200"\n[vary]\n"limits.max_dynamic_pressure" = [3e4]\n')
+    assert load_study(study)["problem"].name == "ascent200"
