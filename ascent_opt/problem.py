@@ -486,19 +486,18 @@ def _check_inclination(inclination, latitude):
     (deg): a prograde orbit at least as inclined as the site's latitude, a retrograde one
     whose mirror 180 - i is."""
     lat = abs(latitude)
-    reach = (f"from latitude {lat:g} deg a direct ascent (no dogleg) reaches "
-             f"{lat:g} <= i <= {180.0 - lat:g} deg")
+    reach = (f"not reachable by a direct ascent (no dogleg), which from latitude {lat:g} deg "
+             f"reaches {lat:g} <= i <= {180.0 - lat:g} deg")
     if inclination < lat - 1e-9:
         raise ProblemError(
             f"target.inclination = {inclination:g} deg is below the site latitude {lat:g} deg: "
-            f"not reachable by a direct ascent: {reach}; raise the inclination or launch "
-            "nearer the equator")
+            f"{reach}; raise the inclination or launch nearer the equator")
     if 180.0 - inclination < lat - 1e-9:
         raise ProblemError(
             f"target.inclination = {inclination:g} deg (retrograde): its mirror 180 - i = "
-            f"{180.0 - inclination:g} deg is below the site latitude {lat:g} deg, not reachable "
-            f"by a direct ascent: {reach}; lower the inclination to {180.0 - lat:g} deg or "
-            "less, or launch nearer the equator")
+            f"{180.0 - inclination:g} deg is below the site latitude {lat:g} deg: {reach}; "
+            f"lower the inclination to {180.0 - lat:g} deg or less, or launch nearer the "
+            "equator")
 
 
 def _bounds(name, pair, lo, hi, unit):
