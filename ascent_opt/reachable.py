@@ -218,13 +218,28 @@ def _check_climb(problem):
 
 
 def _check_pad_climb(problem, n):
-    """Leaving the pad of the round Earth: n g0 above mu / r^2 - v^2 / r at the pad (J2
-    left out: it adds to the gravity at the equator, so the bound is lower)."""
-    from .models.binding import initial_state
+    """Leaving the pad of the round Earth: the sensed acceleration must exceed the pad's
+    gravity (the model's, J2 included) less the centripetal ``v^2 / r`` of the pad's
+    rotation and any upward aerodynamic force (a wind's lift on the vehicle standing with
+    its thrust up, the most upward it can be)."""
+    from .models import dynamics
 
-    x0 = initial_state(problem)
+    stage = problem.vehicle.stages[0]
+    model = dynamics.MODELS[problem.model](problem, stage.drag_coefficient)
+    if not isinstance(model, dynamics.RoundModel):
+        return
+    x0 = model.initial_state(problem)
+    _, u = model.vertical_state(x0)
+    u[model.control_index("throttle")] = 0.0
+    try:
+        values = model.f(t=0.0, x=x0, u=u, p=model.stage_parameters(stage, problem.earth.g0))
+    except RuntimeError:
+        return
+    # the throttle-0 thrust of the back-pressure law (-p A_e, along u) is not the vehicle's
+    up = model.up_component(np.asarray(values["xdot"]).ravel(), x0)
+    up -= float(values["thrust"]) / problem.vehicle.liftoff_mass
     r, v = float(np.linalg.norm(x0[0:3])), float(np.linalg.norm(x0[3:6]))
-    need = problem.earth.mu / r**2 - v**2 / r
+    need = -up - v**2 / r
     if n * problem.earth.g0 <= need:
         raise ProblemError(
             f"limits.max_load_factor = {n:g}: a sensed acceleration of at most "
@@ -305,11 +320,10 @@ def _least_abs(value):
 def _start_energy(problem):
     """phi_0 (J/kg) of the start: the pad's inertial speed on the round Earth."""
     if problem._orbital:
-        from .models.binding import initial_state
+        from .earth import pad_state
 
-        x0 = initial_state(problem)
-        v0 = float(np.linalg.norm(x0[3:6]))
-        h0 = float(np.linalg.norm(x0[0:3])) - problem.earth.radius
+        r, v = pad_state(problem.site, problem.earth)
+        v0, h0 = float(np.linalg.norm(v)), float(np.linalg.norm(r)) - problem.earth.radius
     else:
         v0, h0 = problem.initial.speed, problem.initial.altitude
     return 0.5 * v0**2 + _potential_rise(problem, max(h0, 0.0))

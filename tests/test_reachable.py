@@ -157,3 +157,23 @@ def test_an_orbit_beyond_the_ideal_delta_v_is_refused():
     with pytest.raises(ProblemError, match=r"target.semi_major_axis = 4e\+07 m: needs a "
                                            rf"delta-v of at least {least:.5g} m/s"):
         leo.replace(target=target)
+
+
+def test_the_pad_gravity_is_the_models_with_j2():
+    """With J2 the radial gravity at 62.9 deg N is mu / R^2 (1 + 1.5 J2 (1 - 3 sin^2 L)),
+    0.2 % below mu / R^2: a limit 0.05 % above the pad's need is accepted (a bound leaving J2
+    out would refuse it), 0.05 % below is refused."""
+    leo = load_problem("two_stage_leo")
+    j2 = 1.08263e-3
+    earth = replace(leo.earth, j2=j2)
+    stages = (replace(leo.vehicle.stages[0], min_throttle=0.5), *leo.vehicle.stages[1:])
+    leo = leo.replace(earth=earth, vehicle=replace(leo.vehicle, stages=stages))
+    lat = math.radians(62.9)
+    need = (earth.mu / earth.radius**2 * (1 + 1.5 * j2 * (1 - 3 * math.sin(lat)**2))
+            - (earth.rotation_rate * math.cos(lat))**2 * earth.radius)
+    assert need < 0.998 * (earth.mu / earth.radius**2
+                           - (earth.rotation_rate * math.cos(lat))**2 * earth.radius)
+    n = need / earth.g0
+    assert leo.replace(limits=replace(leo.limits, max_load_factor=n * 1.0005))
+    with pytest.raises(ProblemError, match=r"cannot lift off"):
+        leo.replace(limits=replace(leo.limits, max_load_factor=n * 0.9995))
