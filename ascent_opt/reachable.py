@@ -35,7 +35,6 @@ import math
 
 import numpy as np
 
-from .models import gravity
 from .validation import ProblemError
 
 #: Relative excess of the least delta-v over the ideal delta-v refused (the bound neglects
@@ -45,10 +44,16 @@ DELTA_V_MARGIN = 0.02
 
 _START_OUTPUTS = ("thrust", "drag", "dynamic_pressure")
 
+#: The models whose equations the bounds are derived from.
+BUNDLED_MODELS = ("flat", "cartesian", "round")
+
 
 def check_reachable(problem):
     """Raise ProblemError naming the field, its value and the bound if a limit or the
-    target of ``problem`` can certainly not be met (see the module docstring)."""
+    target of ``problem`` can certainly not be met (see the module docstring). The bounds
+    assume the bundled models' physics; a model of the user's own is not checked."""
+    if problem.model not in BUNDLED_MODELS:
+        return
     start = _start(problem)
     if start is not None:
         _check_start_load_factor(problem, start)
@@ -114,7 +119,7 @@ def _throttle_words(problem, eta):
 
 
 def _check_start_load_factor(problem, start):
-    """n(0) >= (T_min - D - q S C_N_alpha) / (m0 g0); leaving the pad needs n > 1."""
+    """n(0) >= (T_min - D - q S C_N_alpha) / (m0 g0), for both load factors."""
     stage = problem.vehicle.stages[0]
     weight = start["mass"] * problem.earth.g0
     aero = start["drag"] + start["dynamic_pressure"] * stage.reference_area * abs(
@@ -126,7 +131,8 @@ def _check_start_load_factor(problem, start):
             raise ProblemError(
                 f"limits.{field} = {limit:g}: below {_up(least)}, the least load factor at "
                 f"the start (thrust of {_throttle_words(problem, start['eta'])}, "
-                f"{start['thrust']:.4g} N, over the lift-off weight m0 g0 = {weight:.4g} N); "
+                f"{start['thrust']:.4g} N, over m0 g0 = {weight:.4g} N, the lift-off mass "
+                f"times standard gravity); "
                 f"no flight meets it: raise the limit to {_up(least)} or more, or lower the "
                 "thrust")
 
@@ -143,10 +149,21 @@ def _check_start_dynamic_pressure(problem, start):
 
 
 def _gravity(problem, h):
-    """Gravity (m/s^2) of the flat models at altitude h (m), as they apply it."""
-    if problem.flat_gravity == "constant":
-        return float(problem.earth.g0)
-    return float(gravity.inverse_square_magnitude(problem.earth.radius + h, problem.earth.mu))
+    """Gravity (m/s^2) the flat model applies at altitude h (m): its ``gravity_loss_rate``
+    (g sin gamma) in a climb straight up."""
+    from .models import dynamics
+
+    stage = problem.vehicle.stages[0]
+    model = dynamics.MODELS[problem.model](problem, stage.drag_coefficient)
+    x = np.array(model.initial_state(problem), dtype=float)
+    if isinstance(model, dynamics.FlatModel):
+        x[model.index("V")], x[model.index("gamma")], x[model.index("h")] = 1e3, math.pi / 2, h
+    else:  # the Cartesian model: 1 km/s straight up
+        ih, ivx, ivy = model._roles()
+        x[ih], x[ivx], x[ivy] = h, 0.0, 1e3
+    values = model.f(t=0.0, x=x, u=np.zeros(model.nu),
+                     p=model.stage_parameters(stage, problem.earth.g0))
+    return float(values["gravity_loss_rate"])
 
 
 def _check_tower_dynamic_pressure(problem, start):
@@ -268,7 +285,7 @@ def _potential_rise(problem, h):
     """U(h) - U(0) per unit mass (J/kg) of the problem's gravity."""
     e = problem.earth
     if not problem._orbital and problem.flat_gravity == "constant":
-        return e.g0 * h
+        return _gravity(problem, 0.0) * h
     return e.mu / e.radius - e.mu / (e.radius + h)
 
 
