@@ -177,3 +177,19 @@ def test_the_pad_gravity_is_the_models_with_j2():
     assert leo.replace(limits=replace(leo.limits, max_load_factor=n * 1.0005))
     with pytest.raises(ProblemError, match=r"cannot lift off"):
         leo.replace(limits=replace(leo.limits, max_load_factor=n * 0.9995))
+
+
+def test_the_climb_bound_takes_the_gravity_of_the_target_altitude():
+    """ascent200 with inverse-square gravity: below 200 km gravity is at least mu / (R +
+    200 km)^2 = 9.21 m/s^2, so 0.9 g0 climbs at most 10^2 / (2 (g - 0.9 g0)) m; 0.95 g0
+    exceeds that gravity and is not refused by this bound."""
+    base = load_problem("ascent200").replace(flat_gravity="inverse_square")
+    e = base.earth
+    g = e.mu / (e.radius + 2e5) ** 2
+    assert g == pytest.approx(9.21, abs=0.01)
+    rise = 10.0**2 / (2 * (g - 0.9 * e.g0))
+    with pytest.raises(ProblemError, match=rf"below gravity \({g:.4g} m/s\^2 or more up to "
+                                           rf"200000 m\), so the flight rises at most "
+                                           rf"{rise:.4g} m"):
+        base.replace(limits=replace(base.limits, max_load_factor=0.9))
+    assert base.replace(limits=replace(base.limits, max_load_factor=0.95))
