@@ -14,7 +14,6 @@ from .airframe import Airframe
 from .earth import Earth, LaunchSite
 from .models import dynamics
 from .models.atmosphere import Atmosphere
-from .reachable import check_reachable
 from .validation import (
     ProblemError,
     angle_or_inf,
@@ -408,6 +407,8 @@ class Problem:
                 f"limits.max_gimbal_angle = {self.limits.max_gimbal_angle:g} deg needs airframe "
                 "data to compute the trim gimbal angle: give the stages that fly in the air a "
                 "[vehicle.stages.airframe] table, or remove the limit")
+        from .reachable import check_reachable
+
         check_reachable(self)  # limits and targets no flight can meet
 
     def _check_start(self):
@@ -481,6 +482,18 @@ class Problem:
         return replace(self, **changes)
 
 
+def _bounds(name, pair, lo, hi, unit):
+    """``(lower, upper)`` as floats from a list or tuple of 2 numbers in [lo, hi]."""
+    values = (tuple(pair) if isinstance(pair, (list, tuple))
+              else tuple(pair.tolist()) if getattr(pair, "ndim", None) == 1 else None)
+    if values is None or len(values) != 2:
+        raise ProblemError(f"{name} = {show(pair)}: give [lower, upper] in {unit}")
+    a, b = (in_range(name, v, lo, hi, unit) for v in values)
+    if a > b:
+        raise ProblemError(f"{name} = {[a, b]!r}: lower bound exceeds upper bound; swap them")
+    return a, b
+
+
 def _check_inclination(inclination, latitude):
     """A direct ascent (no dogleg) from latitude L reaches the inclinations L <= i <= 180 - L
     (deg): a prograde orbit at least as inclined as the site's latitude, a retrograde one
@@ -498,18 +511,6 @@ def _check_inclination(inclination, latitude):
             f"{180.0 - inclination:g} deg is below the site latitude {lat:g} deg: {reach}; "
             f"lower the inclination to {180.0 - lat:g} deg or less, or launch nearer the "
             "equator")
-
-
-def _bounds(name, pair, lo, hi, unit):
-    """``(lower, upper)`` as floats from a list or tuple of 2 numbers in [lo, hi]."""
-    values = (tuple(pair) if isinstance(pair, (list, tuple))
-              else tuple(pair.tolist()) if getattr(pair, "ndim", None) == 1 else None)
-    if values is None or len(values) != 2:
-        raise ProblemError(f"{name} = {show(pair)}: give [lower, upper] in {unit}")
-    a, b = (in_range(name, v, lo, hi, unit) for v in values)
-    if a > b:
-        raise ProblemError(f"{name} = {[a, b]!r}: lower bound exceeds upper bound; swap them")
-    return a, b
 
 
 def parse_objective(text):
