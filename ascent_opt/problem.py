@@ -407,6 +407,9 @@ class Problem:
                 f"limits.max_gimbal_angle = {self.limits.max_gimbal_angle:g} deg needs airframe "
                 "data to compute the trim gimbal angle: give the stages that fly in the air a "
                 "[vehicle.stages.airframe] table, or remove the limit")
+        from .reachable import check_reachable
+
+        check_reachable(self)  # limits and targets no flight can meet
 
     def _check_start(self):
         """The stop altitude lies above the start (the flat model's initial altitude, the pad);
@@ -467,12 +470,7 @@ class Problem:
                     f"{tg.eccentricity:g} puts the perigee {rp - self.earth.radius:.4g} m below "
                     "the surface; raise the semi-major axis or lower the eccentricity")
         if tg.inclination is not None and self._orbital:
-            lat = abs(self.site.latitude)
-            if min(tg.inclination, 180.0 - tg.inclination) < lat - 1e-9:
-                raise ProblemError(
-                    f"target.inclination = {tg.inclination:g} deg is below the site latitude "
-                    f"{lat:g} deg: not reachable by a direct ascent (no dogleg); raise the "
-                    "inclination or launch nearer the equator")
+            _check_inclination(tg.inclination, self.site.latitude)
 
     @property
     def _orbital(self):
@@ -494,6 +492,25 @@ def _bounds(name, pair, lo, hi, unit):
     if a > b:
         raise ProblemError(f"{name} = {[a, b]!r}: lower bound exceeds upper bound; swap them")
     return a, b
+
+
+def _check_inclination(inclination, latitude):
+    """A direct ascent (no dogleg) from latitude L reaches the inclinations L <= i <= 180 - L
+    (deg): a prograde orbit at least as inclined as the site's latitude, a retrograde one
+    whose mirror 180 - i is."""
+    lat = abs(latitude)
+    reach = (f"not reachable by a direct ascent (no dogleg), which from latitude {lat:g} deg "
+             f"reaches {lat:g} <= i <= {180.0 - lat:g} deg")
+    if inclination < lat - 1e-9:
+        raise ProblemError(
+            f"target.inclination = {inclination:g} deg is below the site latitude {lat:g} deg: "
+            f"{reach}; raise the inclination or launch nearer the equator")
+    if 180.0 - inclination < lat - 1e-9:
+        raise ProblemError(
+            f"target.inclination = {inclination:g} deg (retrograde): its mirror 180 - i = "
+            f"{180.0 - inclination:g} deg is below the site latitude {lat:g} deg: {reach}; "
+            f"lower the inclination to {180.0 - lat:g} deg or less, or launch nearer the "
+            "equator")
 
 
 def parse_objective(text):
