@@ -568,7 +568,7 @@ def _cmd_validate(args) -> int:
         "model": problem.model,
         "stages": len(v.stages),
         "liftoff_mass": v.liftoff_mass,
-        "liftoff_thrust_to_weight": v.thrust_to_weight(problem.earth.g0),
+        "liftoff_thrust_to_weight": problem.liftoff_thrust_to_weight,
         "objective": problem.objective,
     }
     if args.out is not None:

@@ -11,9 +11,9 @@ from importlib import resources
 from pathlib import Path
 
 from .airframe import Airframe
-from .earth import Earth, LaunchSite
+from .earth import BODY_ATMOSPHERES, Body, Earth, LaunchSite
 from .models import dynamics
-from .models.atmosphere import Atmosphere
+from .models.atmosphere import SEA_LEVEL_PRESSURE, Atmosphere
 from .validation import (
     ProblemError,
     angle_or_inf,
@@ -376,8 +376,9 @@ class Problem:
         for name, cls in {"vehicle": Vehicle, **_SECTIONS}.items():
             value = getattr(self, name)
             if not isinstance(value, cls):
+                what = cls.__name__ + (" (the Earth or another body)" if cls is Body else "")
                 raise ProblemError(
-                    f"{name} = {show(value)}: must be an instance of {cls.__name__}; build it with "
+                    f"{name} = {show(value)}: must be an instance of {what}; build it with "
                     f"{cls.__name__}(...) (a [{name}] table in a problem file)")
         for name in ("name", "description", "model", "flat_gravity", "steering", "objective"):
             text(name, getattr(self, name))
@@ -393,11 +394,13 @@ class Problem:
         self._check_start()
         plain_numbers(self, ("stop_altitude", "max_time"))
         self._check_target()
-        tw = self.vehicle.thrust_to_weight(self.earth.g0)
+        self._check_body()
+        tw = self.liftoff_thrust_to_weight
         if tw <= 1.0:
             raise ProblemError(
                 f"vehicle lift-off thrust-to-weight = {tw:.3f} (stage "
-                f"'{self.vehicle.stages[0].name}' sea-level thrust over lift-off weight): must "
+                f"'{self.vehicle.stages[0].name}' surface thrust over lift-off weight on "
+                f"{self.earth.name} at g = {self.earth.surface_gravity:.4g} m/s^2): must "
                 "exceed 1 to leave the pad; raise the thrust or lower the masses"
             )
         self._check_throttle(tw)
@@ -407,6 +410,31 @@ class Problem:
                 f"limits.max_gimbal_angle = {self.limits.max_gimbal_angle:g} deg needs airframe "
                 "data to compute the trim gimbal angle: give the stages that fly in the air a "
                 "[vehicle.stages.airframe] table, or remove the limit")
+
+    @property
+    def body(self) -> Body:
+        """The body flown from (the ``earth`` field: a [body] or [earth] table)."""
+        return self.earth
+
+    @property
+    def liftoff_thrust_to_weight(self):
+        """Full-throttle lift-off thrust-to-weight on the body: the first stage's thrust at the
+        surface (the Earth: its sea-level thrust; another body: at the pressure of its
+        atmosphere at h = 0) over the lift-off mass times the body's surface gravity."""
+        pressure = (SEA_LEVEL_PRESSURE if self.earth.name == "earth"
+                    else float(self.atmosphere.pressure(0.0)))
+        return self.vehicle.thrust_to_weight(self.earth.surface_gravity, pressure)
+
+    def _check_body(self):
+        """The atmosphere is one the body has: no Earth air on the Moon or Mars."""
+        body, model = self.earth.name, self.atmosphere.model
+        allowed = _BODY_AIR.get(body)
+        if allowed is not None and model not in allowed:
+            hint = ("" if body == "earth" else f" ({BODY_ATMOSPHERES[body]!r} is the default "
+                    f"when [body] names {body!r} and [atmosphere] gives no model)")
+            raise ProblemError(
+                f"atmosphere.model = {model!r} is not an atmosphere of body {body!r}: give "
+                + " or ".join(repr(m) for m in allowed) + hint)
 
     def _check_start(self):
         """The stop altitude lies above the start (the flat model's initial altitude, the pad);
@@ -482,6 +510,11 @@ class Problem:
     def replace(self, **changes):
         """A copy with fields changed (validated again)."""
         return replace(self, **changes)
+
+
+#: Atmosphere models each preset body may fly in (a custom body: any).
+_BODY_AIR = {"earth": ("exponential", "us76", "none"), "moon": ("none",),
+             "mars": ("mars", "none")}
 
 
 def _bounds(name, pair, lo, hi, unit):
@@ -585,7 +618,7 @@ def problem_from_dict(data):
     if not isinstance(data, dict):
         raise ProblemError(f"problem = {show(data)}: must be a table (dict) of sections and "
                            "keys, as read from TOML or JSON")
-    data = dict(data)
+    data = _body_table(dict(data))
     if "vehicle" not in data:
         raise ProblemError("missing section [vehicle]: a problem needs a vehicle with stages")
     kwargs = {}
@@ -598,6 +631,26 @@ def problem_from_dict(data):
             kwargs[key] = value
     _check_keys(Problem, kwargs, "the top level")
     return Problem(**kwargs)
+
+
+def _body_table(data):
+    """``data`` with a ``[body]`` table read as the ``earth`` field (one table under two
+    names, never both) and the atmosphere model defaulting to the body's own."""
+    if "body" in data:
+        if "earth" in data:
+            raise ProblemError("[body] and [earth] both given: they are one table, the body "
+                               "flown from; keep [body] and remove [earth]")
+        data["earth"] = data.pop("body")
+    body, air = data.get("earth"), data.get("atmosphere", {})
+    name = body.get("name", "earth") if isinstance(body, dict) else "earth"
+    if name == "earth" or not isinstance(air, dict) or "model" in air:
+        return data
+    if name == "custom":
+        raise ProblemError("[body] name = 'custom' has no atmosphere of its own: give "
+                           "[atmosphere] model ('none' for vacuum)")
+    if name in BODY_ATMOSPHERES:  # other names: Body refuses them
+        data["atmosphere"] = {**air, "model": BODY_ATMOSPHERES[name]}
+    return data
 
 
 def _vehicle(table):

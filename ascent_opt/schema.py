@@ -3,7 +3,7 @@
 One source: the sections, keys and Python types are the fields of
 :class:`~ascent_opt.problem.Problem` and the dataclasses it holds
 (:class:`~ascent_opt.vehicle.Vehicle`, :class:`~ascent_opt.vehicle.Stage`,
-:class:`~ascent_opt.airframe.Airframe`, :class:`~ascent_opt.earth.Earth`, ...); the meanings and
+:class:`~ascent_opt.airframe.Airframe`, :class:`~ascent_opt.earth.Body`, ...); the meanings and
 units are the numpydoc ``Parameters`` entries of their docstrings; the bounds, enums and table
 shapes are read from their validation code as it runs: each class is built once from a few
 valid inputs (``_PROBES``) while the checks of :mod:`ascent_opt.validation` (``positive``,
@@ -40,7 +40,7 @@ from . import earth as _earth_mod
 from . import problem as _problem_mod
 from . import vehicle as _vehicle_mod
 from .airframe import Airframe
-from .earth import Earth, LaunchSite
+from .earth import Body, LaunchSite
 from .models import atmosphere as _atmosphere_mod
 from .models.atmosphere import Atmosphere
 from .problem import (
@@ -68,7 +68,8 @@ SECTIONS = (
     ("[vehicle.stages.airframe]", Airframe,
      "after a [[vehicle.stages]] table: the moment data of the stack that flies while that "
      "stage burns (loads analysis, gimbal limit)"),
-    ("[earth]", Earth, "the planet"),
+    ("[body]", Body, "the planet or moon flown from; [earth] is the same table's older name "
+     "(give one of them)"),
     ("[atmosphere]", Atmosphere, "the air"),
     ("[site]", LaunchSite, "the launch site (round model)"),
     ("[initial]", InitialState, "the state at t = 0 (flat models) and the tower"),
@@ -85,7 +86,8 @@ _DOC = {
     (Problem, "vehicle"): "The [vehicle] table with its [[vehicle.stages]] (required).",
     (Problem, "name"): "Name of the problem in reports and result files.",
     (Problem, "description"): "Free text: what the problem is and where it comes from.",
-    (Problem, "earth"): "The [earth] table.",
+    (Problem, "earth"): "The [earth] table: the [body] table under its older name.",
+    (Problem, "body"): "The [body] table: the Earth, the Moon, Mars or a custom body.",
     (Problem, "atmosphere"): "The [atmosphere] table.",
     (Problem, "site"): "The [site] table.",
     (Problem, "initial"): "The [initial] table.",
@@ -150,7 +152,7 @@ _UNITS = {
     (Verification, "max_refinements"): "",
     (Vehicle, "fairing_stage"): "",
     (Target, "eccentricity"): "",
-    (Earth, "j2"): "",
+    (Body, "j2"): "",
 }
 
 #: Bounds and shapes the classes check by hand, not through a named check of
@@ -170,11 +172,15 @@ _HAND = {
 _LOADER_DEFAULTS = {
     (Problem, "name"): "the file name without .toml",
     (Stage, "name"): "stage1, stage2, ... by position",
+    (Body, "radius"): "the preset's",
+    (Body, "mu"): "the preset's",
+    (Body, "rotation_rate"): "the preset's (0 for a custom body)",
+    (Body, "surface_gravity"): "g0 on the Earth, mu / radius^2 elsewhere",
 }
 
 #: Keys a problem file may give that are not fields: (class, key, JSON type, sibling key
 #: it replaces).
-_ALIASES = ((Stage, "wet_mass", "propellant_mass"),)
+_ALIASES = ((Stage, "wet_mass", "propellant_mass"), (Problem, "body", "earth"))
 
 _KNOWN_UNITS = {"m", "m/s", "m/s^2", "kg", "N", "s", "deg", "deg/s", "Pa", "Pa deg", "m^2",
                 "1/rad", "rad/s", "m^3/s^2", "kg/m^3", "kg m^2", "K"}
@@ -193,7 +199,7 @@ _PROBES = {
                "fairing_mass": 10.0, "fairing_stage": 0},),
     Stage: (_STAGE,),
     Airframe: (_AIRFRAME,),
-    Earth: ({},),
+    Body: ({"radius": 1.0e6, "mu": 1.0e13}, {}, {"name": "moon"}),
     Atmosphere: ({}, {"model": "none"}),
     LaunchSite: ({},),
     InitialState: ({"speed": 1.0, "tower_speed": 10.0}, {"tower_height": 10.0}),

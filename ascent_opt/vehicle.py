@@ -182,9 +182,14 @@ class Vehicle:
             return 0.0
         return self.stages[k].dry_mass + (self.fairing_mass if k == self.fairing_stage else 0.0)
 
-    def thrust_to_weight(self, g0):
-        """Lift-off thrust-to-weight ratio at sea level."""
+    def thrust_to_weight(self, gravity, ambient_pressure=SEA_LEVEL_PRESSURE):
+        """Lift-off thrust-to-weight ratio under ``gravity`` (m/s^2, the body's surface
+        gravity) at ``ambient_pressure`` (Pa; the Earth's sea level by default):
+        ``(T_vac - A_e p) / (m0 g)``, ``T_sl / (m0 g)`` at sea level."""
         s = self.stages[0]
-        t_sl = s.thrust_vac if s.thrust_sl is None else s.thrust_sl
-        return t_sl / (self.liftoff_mass * g0)
+        if ambient_pressure == SEA_LEVEL_PRESSURE:  # the given sea-level thrust, as written
+            thrust = s.thrust_vac if s.thrust_sl is None else s.thrust_sl
+        else:
+            thrust = s.thrust_vac - s.exit_area * ambient_pressure
+        return thrust / (self.liftoff_mass * gravity)
 

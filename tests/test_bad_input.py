@@ -345,7 +345,7 @@ API_CASES = [
     ("limits a dict", lambda: Problem(vehicle=vehicle(), limits={"max_dynamic_pressure": 1}),
      r"limits = \{'max_dynamic_pressure': 1\}: must be an instance of Limits"),
     ("earth a string", lambda: Problem(vehicle=vehicle(), earth="earth"),
-     r"earth = 'earth': must be an instance of Earth"),
+     r"earth = 'earth': must be an instance of Body \(the Earth or another body\)"),
     ("guidance None", lambda: Problem(vehicle=vehicle(), guidance=None),
      r"guidance = None: must be an instance of Guidance"),
     ("target a number", lambda: Problem(vehicle=vehicle(), target=200e3),

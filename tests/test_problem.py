@@ -308,8 +308,8 @@ BAD_INPUT = {
         r"guidance\.pitch_table = .*: give at least 2 \[time s, pitch deg\] rows"),
     "bad model": (bad_toml(top='model = "spherical"'), r"model = 'spherical': must be one of"),
     "bad atmosphere model": (
-        bad_toml(sections='[atmosphere]\nmodel = "mars"'),
-        r"atmosphere\.model = 'mars': must be one of 'exponential', 'us76'"),
+        bad_toml(sections='[atmosphere]\nmodel = "venus"'),
+        r"atmosphere\.model = 'venus': must be one of 'exponential', 'us76'"),
     "negative scale height": (
         bad_toml(sections="[atmosphere]\nscale_height = -1.0"),
         r"atmosphere\.scale_height = -1 m: must be positive"),

@@ -13,7 +13,9 @@ splines through Table I (`US76_TABLE_ABOVE_86_KM`: within 0.003 % at its 27 rows
 (within 0.01 K), joined onto the lower fit by a smooth blend at 86-90 km; above 1000 km
 ln rho and ln p continue linearly. ``us76_density`` of an SX symbol costs 690 SX instructions
 (227 for the 0-86 km fit alone). ``Atmosphere(model="none")`` is vacuum: no density, no
-pressure, placeholder temperature and speed of sound.
+pressure, placeholder temperature and speed of sound. ``Atmosphere(model="mars")`` is an
+isothermal exponential CO2 atmosphere of Mars [3]_ [4]_: pressure, density, temperature and
+speed of sound from one state, ``p = rho R T``.
 
 References
 ----------
@@ -22,6 +24,14 @@ References
 .. [2] *U.S. Standard Atmosphere, 1976*, NOAA-S/T 76-1562 / NASA-TM-X-74335, U.S. Government
    Printing Office, Washington, D.C., 1976 (defining layers below 86 km, Table 4; kinetic
    temperature above 86 km, Part 1; Table I, geometric altitude, SI units).
+.. [3] D. R. Williams, "Mars Fact Sheet", NASA Space Science Data Coordinated Archive
+   (nssdc.gsfc.nasa.gov/planetary/factsheet/marsfact.html): surface pressure 6.36 mb,
+   average temperature ~210 K, scale height 11.1 km, mean molecular weight 43.34 g/mol
+   (surface density "~0.020 kg/m^3", a rounder figure than p / (R T) = 0.0158 of its own
+   pressure and temperature).
+.. [4] NASA Glenn Research Center, "Mars Atmosphere Model - Metric Units"
+   (www.grc.nasa.gov/www/k-12/airplane/atmosmrm.html): ``p = 0.699 exp(-0.00009 h)`` kPa
+   (scale height 11.1 km), ``rho = p / (0.1921 T)`` (R = 192.1 J/(kg K)).
 """
 
 import functools
@@ -46,6 +56,8 @@ __all__ = [
     "Atmosphere",
     "exponential_density",
     "exponential_pressure",
+    "mars_density",
+    "mars_pressure",
     "us76_density",
     "us76_pressure",
     "us76_speed_of_sound",
@@ -446,7 +458,45 @@ def us76_speed_of_sound(h):
     return ca.sqrt(GAMMA_AIR * R_AIR * _us76(h)[0])
 
 
-_MODELS = ("exponential", "us76", "none")
+# --- Mars [3] [4] -----------------------------------------------------------------------
+MARS_SURFACE_PRESSURE = 636.0  # mean surface pressure, 6.36 mb [3] [Pa]
+MARS_TEMPERATURE = 210.0  # average temperature, isothermal model [3] [K]
+MARS_SCALE_HEIGHT = 11100.0  # [3]; 1 / 0.00009 m = 11111 m in [4] [m]
+MARS_GAS_CONSTANT = 8.314462618 / 0.04334  # R* / M, M = 43.34 g/mol [3]: 191.84 J/(kg K)
+#: Ratio of specific heats of the CO2 atmosphere near 210 K [-] (CO2 1.29-1.33 from 300 K to
+#: 200 K; 1.29 the value Mars entry analyses usually take).
+MARS_GAMMA = 1.29
+#: Surface density p / (R T) [kg/m^3], 0.01579: consistent with the pressure and temperature.
+MARS_SURFACE_DENSITY = MARS_SURFACE_PRESSURE / (MARS_GAS_CONSTANT * MARS_TEMPERATURE)
+#: Speed of sound sqrt(gamma R T) [m/s], 227.97 at every altitude (isothermal).
+MARS_SPEED_OF_SOUND = math.sqrt(MARS_GAMMA * MARS_GAS_CONSTANT * MARS_TEMPERATURE)
+
+
+@_array_in_array_out
+def mars_pressure(h):
+    """Mars pressure ``p = p0 exp(-h / H)`` [Pa], p0 = 636 Pa, H = 11.1 km [3]_ [4]_.
+
+    Parameters
+    ----------
+    h : float, array or casadi SX/MX/DM
+        Geometric altitude above the mean radius [m].
+    """
+    return exponential_pressure(h, MARS_SURFACE_PRESSURE, MARS_SCALE_HEIGHT)
+
+
+@_array_in_array_out
+def mars_density(h):
+    """Mars density ``rho = p / (R T)`` [kg/m^3] of the isothermal model, 0.01579 at h = 0.
+
+    Parameters
+    ----------
+    h : float, array or casadi SX/MX/DM
+        Geometric altitude above the mean radius [m].
+    """
+    return exponential_density(h, MARS_SURFACE_DENSITY, MARS_SCALE_HEIGHT)
+
+
+_MODELS = ("exponential", "us76", "none", "mars")
 
 #: Placeholder temperature [K] and speed of sound [m/s] of the vacuum model ``"none"``: the
 #: US76 sea-level values, so that a Mach number V / a stays finite where there is no air.
@@ -470,17 +520,20 @@ class Atmosphere:
 
     Parameters
     ----------
-    model : {"exponential", "us76", "none"}
+    model : {"exponential", "us76", "none", "mars"}
         ``"exponential"``: Stengel's ``rho = rho0 exp(-h / H)`` [1]_, pressure with the same
         scale height and sea-level pressure 101325 Pa. The lecture gives no temperature
         model, but Mach number needs one, so temperature and speed of sound come from the
         smooth US76 fit. ``"us76"``: the smooth US76 fit [2]_ for all four quantities, 0 to
-        1000 km. ``"none"``: vacuum, density and pressure exactly 0 at every altitude (so
-        dynamic pressure, drag, lift and the nozzle back-pressure loss vanish), temperature
+        1000 km. ``"mars"``: Mars [3]_, isothermal at 210 K, pressure 636 Pa at the mean
+        radius falling with a scale height of 11.1 km, density ``p / (R T)`` with R =
+        191.84 J/(kg K), speed of sound 227.97 m/s (gamma = 1.29). ``"none"``: vacuum,
+        density and pressure exactly 0 at every altitude (so dynamic pressure, drag, lift
+        and the nozzle back-pressure loss vanish), temperature
         and speed of sound the placeholders `VACUUM_TEMPERATURE` (288.15 K) and
         `VACUUM_SPEED_OF_SOUND` (340.29 m/s) so that Mach numbers stay finite.
     scale_height : float
-        ``H`` [m] of the exponential model (unused by the others).
+        ``H`` [m] of the exponential model (unused by the others, "mars" included).
     sea_level_density : float
         ``rho0`` [kg/m^3] of the exponential model (unused by the others), > 0; for no air
         use ``model = "none"`` (which accepts 0 here).
@@ -546,6 +599,8 @@ class Atmosphere:
             return us76_density(h)
         if self.model == "none":
             return _constant_like(h, 0.0)
+        if self.model == "mars":
+            return mars_density(h)
         return exponential_density(h, self.sea_level_density, self.scale_height)
 
     def pressure(self, h):
@@ -554,18 +609,26 @@ class Atmosphere:
             return us76_pressure(h)
         if self.model == "none":
             return _constant_like(h, 0.0)
+        if self.model == "mars":
+            return mars_pressure(h)
         return exponential_pressure(h, SEA_LEVEL_PRESSURE, self.scale_height)
 
     def temperature(self, h):
         """Temperature [K] at geometric altitude h [m]: the US76 fit (exponential and US76
-        models) or the placeholder `VACUUM_TEMPERATURE` (``"none"``)."""
+        models), `MARS_TEMPERATURE` (``"mars"``) or the placeholder `VACUUM_TEMPERATURE`
+        (``"none"``)."""
         if self.model == "none":
             return _constant_like(h, VACUUM_TEMPERATURE)
+        if self.model == "mars":
+            return _constant_like(h, MARS_TEMPERATURE)
         return us76_temperature(h)
 
     def speed_of_sound(self, h):
         """Speed of sound [m/s] at geometric altitude h [m]: the US76 fit (exponential and
-        US76 models) or the placeholder `VACUUM_SPEED_OF_SOUND` (``"none"``)."""
+        US76 models), `MARS_SPEED_OF_SOUND` (``"mars"``) or the placeholder
+        `VACUUM_SPEED_OF_SOUND` (``"none"``)."""
         if self.model == "none":
             return _constant_like(h, VACUUM_SPEED_OF_SOUND)
+        if self.model == "mars":
+            return _constant_like(h, MARS_SPEED_OF_SOUND)
         return us76_speed_of_sound(h)

@@ -144,7 +144,8 @@ class Model:
         return len(self.controls)
 
     def stage_parameters(self, stage, g0, vertical=False):
-        """Parameter vector ``p`` of a :class:`~ascent_opt.vehicle.Stage` (SI); a constant
+        """Parameter vector ``p`` of a :class:`~ascent_opt.vehicle.Stage` (SI; ``g0`` the
+        standard gravity of its Isp, m/s^2, not the body's gravity); a constant
         drag coefficient is the ``drag_factor`` (the model then has C_D = 1, so stages and
         problems that differ only in it share one model), a table's factor is 1."""
         return np.array([stage.thrust_vac, stage.mass_flow_at(g0), stage.exit_area,
@@ -755,7 +756,7 @@ def flat_model(earth=None, atmosphere=None, drag_coefficient=0.0, gravity_model=
                azimuth=90.0):
     """Flat-earth vertical-plane model (see module docstring).
 
-    ``gravity_model`` is ``"constant"`` (g = g0) or ``"inverse_square"``
+    ``gravity_model`` is ``"constant"`` (g = the body's surface_gravity) or ``"inverse_square"``
     (g = mu / (R + h)^2, with h measured from the surface). Downrange points along
     ``azimuth`` (deg from North); the atmosphere's wind component along it makes the
     air-relative velocity (V cos gamma - w, V sin gamma), which sets q, Mach, drag
@@ -795,7 +796,7 @@ def flat_model(earth=None, atmosphere=None, drag_coefficient=0.0, gravity_model=
     L = aero.normal_force(q, pn["lift_curve_slope"], pn["reference_area"], sin_aa)
     T = propulsion.thrust(eta, pn["thrust_vac"], pn["exit_area"], atmosphere.pressure(h))
     if gravity_model == "constant":
-        g = earth.g0
+        g = earth.surface_gravity
     else:
         g = gravity.inverse_square_magnitude(earth.radius + h, earth.mu)
 
@@ -866,7 +867,7 @@ def cartesian_model(earth=None, atmosphere=None, drag_coefficient=0.0,
     L = aero.normal_force(q, pn["lift_curve_slope"], pn["reference_area"], sin_a)
     T = propulsion.thrust(eta, pn["thrust_vac"], pn["exit_area"], atmosphere.pressure(h))
     if gravity_model == "constant":
-        g = earth.g0
+        g = earth.surface_gravity
     else:
         g = gravity.inverse_square_magnitude(earth.radius + h, earth.mu)
     Ax, Ay = -D * ex - L * ey, -D * ey + L * ex  # drag against, lift normal to the air flow

@@ -11,8 +11,12 @@ MU_EARTH = 3.986e14
 OMEGA_EARTH = 7.29e-5
 #: Equatorial radius, m.
 R_EARTH = 6378137.0
-#: Standard gravity, m/s^2 (lecture: 9.807).
-G0 = 9.80665
+#: Standard gravity (m/s^2), by definition (3rd CGPM, 1901): the constant that converts a
+#: specific impulse Isp (s) to an exhaust velocity ``c = Isp G0_STANDARD`` on any body; not
+#: the gravity of the planet the vehicle flies from (the lecture rounds it to 9.807).
+G0_STANDARD = 9.80665
+#: Former name of `G0_STANDARD`.
+G0 = G0_STANDARD
 
 
 def inverse_square(r_vec, mu=MU_EARTH):

@@ -49,7 +49,8 @@ d = (cos theta, sin theta) and the gravity g (down)::
 with eps = 1e-3 m/s (finite at rest). The loss rates sum to dV/dt whatever aerodynamic law
 the equations use, so the budget closes provided ``thrust`` and ``gravity`` are the thrust
 and gravity the equations fly: give them as outputs when they are not ``env.thrust``
-(T = eta (T_vac - A_e p(h))) and ``env.gravity`` (the problem's ``flat_gravity``: g0 or
+(T = eta (T_vac - A_e p(h))) and ``env.gravity`` (the problem's ``flat_gravity``: the
+body's surface_gravity or
 mu / (R + h)^2).
 """
 
@@ -100,7 +101,8 @@ class Environment:
     mach: ca.SX  #: air_speed / speed_of_sound
     drag_coefficient: ca.SX  #: the stage's C_D at this Mach number
     thrust: ca.SX  #: throttle (thrust_vac - exit_area pressure) (N)
-    gravity: ca.SX  #: g0, or mu / (R + h)^2 with flat_gravity = "inverse_square" (m/s^2)
+    #: the body's surface_gravity, or mu / (R + h)^2 with flat_gravity = "inverse_square" (m/s^2)
+    gravity: ca.SX
     thrust_direction: tuple  #: (cos theta, sin theta)
     sin_alpha: ca.SX  #: sine of the angle of attack, thrust direction to air velocity
 
@@ -321,7 +323,7 @@ def _build(d, earth, atmosphere, drag_coefficient, gravity_model, azimuth):
     sound = atmosphere.speed_of_sound(h)
     mach = aero.mach_number(v_air, sound)
     if gravity_model == "constant":
-        g = earth.g0 + 0 * h
+        g = earth.surface_gravity + 0 * h
     else:
         g = gravity.inverse_square_magnitude(earth.radius + h, earth.mu)
     env = Environment(

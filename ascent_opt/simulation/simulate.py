@@ -483,8 +483,9 @@ def liftoff_thrust_to_weight(problem: Problem, throttle: float) -> float | None:
     does not start at rest on the ground (flat model: ``initial`` speed or altitude > 0).
 
     T is the model's thrust at the initial altitude (back-pressure included) and g the
-    model's gravity there (flat: g0 or mu / (R + h)^2; round: the radial component of the
-    inverse-square (+ J2) gravity). Below 1 the vehicle cannot leave the pad.
+    model's gravity there (flat: the body's surface_gravity or mu / (R + h)^2; round: the
+    radial component of the inverse-square (+ J2) gravity). Below 1 the vehicle cannot leave
+    the pad.
     """
     model = model_for(problem)
     if not model.starts_at_rest(problem):
@@ -537,10 +538,10 @@ def _rise_time_estimate(problem, x, g):
     """Three times the time to reach the pitch-over speed at the lift-off acceleration (s)."""
     s = problem.vehicle.stages[0]
     thrust = s.thrust_vac if s.thrust_sl is None else s.thrust_sl
-    acc = g.throttle * thrust / x[-1] - problem.earth.g0
+    acc = g.throttle * thrust / x[-1] - problem.earth.surface_gravity
     speed = model_for(problem).air_speed(x)
     need = max(g.pitchover_speed - speed, 1e-3)
-    return 3.0 * need / max(acc, 1e-2 * problem.earth.g0)
+    return 3.0 * need / max(acc, 1e-2 * problem.earth.surface_gravity)
 
 
 def trajectory_of(fl, success, message, check=True):
