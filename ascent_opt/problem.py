@@ -646,6 +646,7 @@ def _body_table(data):
     if name == "earth" or not isinstance(air, dict) or "model" in air:
         return data
     if name == "custom":
+        _build(Body, body, "[body]")  # the body's own errors first
         raise ProblemError("[body] name = 'custom' has no atmosphere of its own: give "
                            "[atmosphere] model ('none' for vacuum)")
     if name in BODY_ATMOSPHERES:  # other names: Body refuses them
