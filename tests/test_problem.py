@@ -158,7 +158,7 @@ def test_bundled_problem_loads_and_validates(name):
     assert problem.description.strip()
     if name in EXPECTED_BUNDLED:
         assert "Stengel" in problem.description  # ours cite the lecture
-    assert problem.vehicle.thrust_to_weight(problem.earth.g0) > 1.0
+    assert problem.liftoff_thrust_to_weight > 1.0  # on its own body
     assert problem.replace() == problem  # validating again accepts it
 
 
