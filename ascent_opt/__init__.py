@@ -16,7 +16,7 @@ from importlib.metadata import version as _version
 
 from .airframe import Airframe
 from .compare import Comparison, compare
-from .earth import Earth, LaunchSite, launch_site_velocity
+from .earth import Body, Earth, LaunchSite, launch_site_velocity
 from .loads import LoadsReport, wind_loads
 from .models.atmosphere import Atmosphere
 from .models.dynamics import register_model
@@ -45,7 +45,7 @@ except PackageNotFoundError:  # run from a source tree that was never installed
 
 __all__ = [
     "__version__",
-    "Atmosphere", "Earth", "LaunchSite", "launch_site_velocity", "Solution", "SolveError",
+    "Atmosphere", "Body", "Earth", "LaunchSite", "launch_site_velocity", "Solution", "SolveError",
     "solve", "Guidance", "InitialState", "Limits", "Problem", "Target", "bundled_problems",
     "load_problem", "simulate", "HermiteSimpson", "Radau", "Trapezoidal", "ProblemError",
     "Stage", "Vehicle", "Comparison", "compare", "LoadedResult", "load_result", "save_result",
