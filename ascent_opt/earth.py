@@ -59,9 +59,9 @@ class Body:
         2.6617e-6, Mars 7.0882e-5; 0 for a custom body).
     g0 : float
         Standard gravity (m/s^2) that converts Isp to exhaust velocity, ``c = Isp g0``, and
-        the unit of load factors: 9.80665 by definition on every body. An Earth problem
-        may round it (the lecture's 9.807, which is then also its surface gravity); only a
-        nondimensional problem otherwise changes it.
+        the unit of load factors: 9.80665 by definition on every body (the Moon and Mars
+        refuse another value). An Earth problem may round it (the lecture's 9.807, which is
+        then also its surface gravity); a custom nondimensional problem may set its unit.
     j2 : float
         Oblateness coefficient used by the round model (0 disables it).
     name : {"earth", "moon", "mars", "custom"}
@@ -100,6 +100,12 @@ class Body:
         positive(f"{where}.mu", self.mu, "m^3/s^2")
         finite(f"{where}.rotation_rate", self.rotation_rate, "rad/s")
         positive(f"{where}.g0", self.g0, "m/s^2")
+        if name in ("moon", "mars") and self.g0 != gravity.G0_STANDARD:
+            raise ProblemError(
+                f"body.g0 = {show(self.g0)} m/s^2 on {name}: g0 is the standard gravity that "
+                f"converts Isp to mass flow, {gravity.G0_STANDARD} m/s^2 on every body; the "
+                f"gravity of {name} is body.surface_gravity (default mu / R^2 = "
+                f"{self.mu / self.radius**2:.4g} m/s^2); remove g0")
         non_negative(f"{where}.j2", self.j2)
         if self.surface_gravity is None:
             default = self.g0 if name == "earth" else self.mu / self.radius**2

@@ -111,6 +111,9 @@ def test_flat_model_gravity_is_the_bodys(tmp_path):
      r"atmosphere\.model = 'exponential' is not an atmosphere of body 'moon': give 'none'"),
     ('[atmosphere]\nmodel = "mars"', r"'mars' is not an atmosphere of body 'earth'"),
     ('[body]\nname = "moon"\nsurface_gravity = -1.0', r"body\.surface_gravity = -1"),
+    # the old workaround: the Moon's gravity as g0 (with Isp scaled by 9.80665 / 1.62)
+    ('[body]\nname = "moon"\ng0 = 1.62', r"body\.g0 = 1\.62 m/s\^2 on moon: g0 is the standard "
+     r"gravity .* the gravity of moon is body\.surface_gravity \(default mu / R\^2 = 1\.624"),
 ])
 def test_bad_bodies_are_refused(tmp_path, sections, match):
     with pytest.raises(ProblemError, match=match):
