@@ -54,6 +54,8 @@ BUNDLED = {
     "two_stage": (True, "burn-out"),
     "two_stage_leo": (False, "ground impact at t = 252.9 s"),
     "vacuum_linear_tangent": (True, "burn-out"),
+    "lunar_ascent": (True, "burn-out"),
+    "mars_ascent": (True, "burn-out"),
 }
 
 
