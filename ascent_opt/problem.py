@@ -513,8 +513,8 @@ class Problem:
 
 
 #: Atmosphere models each preset body may fly in (a custom body: any).
-_BODY_AIR = {"earth": ("exponential", "us76", "none"), "moon": ("none",),
-             "mars": ("mars", "none")}
+_BODY_AIR = {"earth": ("exponential", "us76", "none", "isothermal"), "moon": ("none",),
+             "mars": ("mars", "isothermal", "none")}
 
 
 def _bounds(name, pair, lo, hi, unit):
@@ -648,7 +648,9 @@ def _body_table(data):
     if name == "custom":
         _build(Body, body, "[body]")  # the body's own errors first
         raise ProblemError("[body] name = 'custom' has no atmosphere of its own: give "
-                           "[atmosphere] model ('none' for vacuum)")
+                           "[atmosphere] model ('none' for vacuum, 'isothermal' with its "
+                           "sea_level_density, scale_height, isothermal_temperature, "
+                           "gas_constant and gamma for air)")
     if name in BODY_ATMOSPHERES:  # other names: Body refuses them
         data["atmosphere"] = {**air, "model": BODY_ATMOSPHERES[name]}
     return data

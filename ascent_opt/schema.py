@@ -153,6 +153,7 @@ _UNITS = {
     (Vehicle, "fairing_stage"): "",
     (Target, "eccentricity"): "",
     (Body, "j2"): "",
+    (Atmosphere, "gamma"): "",
 }
 
 #: Bounds and shapes the classes check by hand, not through a named check of
@@ -183,7 +184,7 @@ _LOADER_DEFAULTS = {
 _ALIASES = ((Stage, "wet_mass", "propellant_mass"), (Problem, "body", "earth"))
 
 _KNOWN_UNITS = {"m", "m/s", "m/s^2", "kg", "N", "s", "deg", "deg/s", "Pa", "Pa deg", "m^2",
-                "1/rad", "rad/s", "m^3/s^2", "kg/m^3", "kg m^2", "K"}
+                "1/rad", "rad/s", "m^3/s^2", "kg/m^3", "kg m^2", "K", "J/(kg K)"}
 
 _STAGE = {"dry_mass": 1000.0, "propellant_mass": 9000.0, "thrust_vac": 3.0e5,
           "isp_vac": 300.0, "thrust_sl": 2.9e5, "min_throttle": 0.5}
@@ -200,7 +201,7 @@ _PROBES = {
     Stage: (_STAGE,),
     Airframe: (_AIRFRAME,),
     Body: ({"radius": 1.0e6, "mu": 1.0e13}, {}, {"name": "moon"}),
-    Atmosphere: ({}, {"model": "none"}),
+    Atmosphere: ({}, {"model": "none"}, {"model": "isothermal"}),
     LaunchSite: ({},),
     InitialState: ({"speed": 1.0, "tower_speed": 10.0}, {"tower_height": 10.0}),
     Guidance: ({"pitch_table": ((0.0, 90.0), (10.0, 80.0))},),

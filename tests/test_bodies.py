@@ -106,7 +106,8 @@ def test_flat_model_gravity_is_the_bodys(tmp_path):
     ('[body]\nname = "custom"\nmu = 1e13\nradius = 1e6',
      r"'custom' has no atmosphere of its own: give \[atmosphere\] model"),
     ('[body]\nname = "mars"\n[atmosphere]\nmodel = "us76"',
-     r"atmosphere\.model = 'us76' is not an atmosphere of body 'mars': give 'mars' or 'none'"),
+     r"atmosphere\.model = 'us76' is not an atmosphere of body 'mars': give 'mars' or "
+     r"'isothermal' or 'none'"),
     ('[body]\nname = "moon"\n[atmosphere]\nmodel = "exponential"',
      r"atmosphere\.model = 'exponential' is not an atmosphere of body 'moon': give 'none'"),
     ('[atmosphere]\nmodel = "mars"', r"'mars' is not an atmosphere of body 'earth'"),
@@ -158,6 +159,27 @@ def test_mars_atmosphere_is_the_closed_form(h):
     assert float(atm.speed_of_sound(h)) == pytest.approx(a, rel=1e-14)
     assert a == pytest.approx(227.97, abs=0.01)  # Earth's sea-level 340.29 m/s
     assert float(atm.pressure(0.0)) != 101325.0
+
+
+def test_isothermal_atmosphere_of_a_custom_body(tmp_path):
+    """A given body's air: rho0 exp(-h / H), p = rho R T, a = sqrt(gamma R T) (here
+    Titan-like numbers: 5.4 kg/m^3, H = 20 km, 94 K, N2 296.8 J/(kg K), gamma 1.4)."""
+    air = ('[atmosphere]\nmodel = "isothermal"\nsea_level_density = 5.4\nscale_height = '
+           '20e3\nisothermal_temperature = 94.0\ngas_constant = 296.8\ngamma = 1.4')
+    p = load_problem(_problem_toml(tmp_path, '[body]\nname = "custom"\nmu = 8.978e12\n'
+                                   'radius = 2574.7e3\n' + air))
+    atm, h = p.atmosphere, 15e3
+    rho = 5.4 * math.exp(-h / 20e3)
+    assert float(atm.density(h)) == pytest.approx(rho, rel=1e-14)
+    assert float(atm.pressure(h)) == pytest.approx(rho * 296.8 * 94.0, rel=1e-14)
+    assert float(atm.speed_of_sound(h)) == pytest.approx(math.sqrt(1.4 * 296.8 * 94.0),
+                                                         rel=1e-14)
+    assert float(atm.temperature(h)) == 94.0
+    # surface pressure 150.7 kPa; no sea-level thrust given, so no back-pressure loss
+    assert p.liftoff_thrust_to_weight == pytest.approx(
+        15570.0 / (4495.0 * 8.978e12 / 2574.7e3**2), rel=1e-12)
+    with pytest.raises(ProblemError, match=r"atmosphere\.gamma = 0\.5: must lie in \[1, 2\]"):
+        Atmosphere(model="isothermal", gamma=0.5)
 
 
 def test_mars_atmosphere_is_finite_and_smooth_everywhere():

@@ -44,6 +44,7 @@ import numpy as np
 from ..validation import (
     ProblemError,
     finite,
+    in_range,
     non_negative,
     plain_numbers,
     positive,
@@ -496,7 +497,7 @@ def mars_density(h):
     return exponential_density(h, MARS_SURFACE_DENSITY, MARS_SCALE_HEIGHT)
 
 
-_MODELS = ("exponential", "us76", "none", "mars")
+_MODELS = ("exponential", "us76", "none", "mars", "isothermal")
 
 #: Placeholder temperature [K] and speed of sound [m/s] of the vacuum model ``"none"``: the
 #: US76 sea-level values, so that a Mach number V / a stays finite where there is no air.
@@ -520,7 +521,7 @@ class Atmosphere:
 
     Parameters
     ----------
-    model : {"exponential", "us76", "none", "mars"}
+    model : {"exponential", "us76", "none", "mars", "isothermal"}
         ``"exponential"``: Stengel's ``rho = rho0 exp(-h / H)`` [1]_, pressure with the same
         scale height and sea-level pressure 101325 Pa. The lecture gives no temperature
         model, but Mach number needs one, so temperature and speed of sound come from the
@@ -532,11 +533,21 @@ class Atmosphere:
         and the nozzle back-pressure loss vanish), temperature
         and speed of sound the placeholders `VACUUM_TEMPERATURE` (288.15 K) and
         `VACUUM_SPEED_OF_SOUND` (340.29 m/s) so that Mach numbers stay finite.
+        ``"isothermal"``: a given body's air, ``rho = rho0 exp(-h / H)`` at the constant
+        ``isothermal_temperature`` T, ``p = rho R T``, ``a = sqrt(gamma R T)``.
     scale_height : float
-        ``H`` [m] of the exponential model (unused by the others, "mars" included).
+        ``H`` [m] of the exponential and isothermal models (unused by the others, "mars"
+        included).
     sea_level_density : float
-        ``rho0`` [kg/m^3] of the exponential model (unused by the others), > 0; for no air
+        ``rho0`` [kg/m^3] at h = 0 of the exponential and isothermal models (unused by the
+        others), > 0; for no air
         use ``model = "none"`` (which accepts 0 here).
+    isothermal_temperature : float
+        T [K] of the isothermal model (unused by the others).
+    gas_constant : float
+        Specific gas constant R [J/(kg K)] of the isothermal model (unused by the others).
+    gamma : float
+        Ratio of specific heats [-] of the isothermal model, in [1, 2] (unused by the others).
     wind : tuple of (altitude m, east m/s, north m/s)
         Wind relative to the rotating surface against altitude (the direction it blows
         toward), interpolated smoothly and held beyond the rows; empty for calm air and
@@ -547,6 +558,9 @@ class Atmosphere:
     scale_height: float = 9042.0
     sea_level_density: float = 1.225
     wind: tuple = ()
+    isothermal_temperature: float = SEA_LEVEL_TEMPERATURE  # K
+    gas_constant: float = R_AIR  # J/(kg K)
+    gamma: float = GAMMA_AIR
 
     def __post_init__(self):
         if not isinstance(self.model, str) or self.model not in _MODELS:
@@ -561,7 +575,11 @@ class Atmosphere:
                 raise ProblemError(
                     f"atmosphere.sea_level_density = {density:g} kg/m^3: must be positive "
                     "(use model = 'none' for vacuum)")
-        plain_numbers(self, ("scale_height", "sea_level_density"))
+        positive("atmosphere.isothermal_temperature", self.isothermal_temperature, "K")
+        positive("atmosphere.gas_constant", self.gas_constant, "J/(kg K)")
+        in_range("atmosphere.gamma", self.gamma, 1.0, 2.0)
+        plain_numbers(self, ("scale_height", "sea_level_density", "isothermal_temperature",
+                             "gas_constant", "gamma"))
         rows = table_rows("atmosphere.wind", self.wind, 3, "[altitude m, east m/s, north m/s]")
         heights = [r[0] for r in rows]
         if any(b <= a for a, b in zip(heights, heights[1:], strict=False)):
@@ -603,6 +621,11 @@ class Atmosphere:
             return mars_density(h)
         return exponential_density(h, self.sea_level_density, self.scale_height)
 
+    @property
+    def _isothermal_pressure(self):
+        """``rho0 R T`` [Pa]: the isothermal model's pressure at h = 0."""
+        return self.sea_level_density * self.gas_constant * self.isothermal_temperature
+
     def pressure(self, h):
         """Pressure [Pa] at geometric altitude h [m]; exactly 0 for ``"none"``."""
         if self.model == "us76":
@@ -611,24 +634,31 @@ class Atmosphere:
             return _constant_like(h, 0.0)
         if self.model == "mars":
             return mars_pressure(h)
+        if self.model == "isothermal":
+            return exponential_pressure(h, self._isothermal_pressure, self.scale_height)
         return exponential_pressure(h, SEA_LEVEL_PRESSURE, self.scale_height)
 
     def temperature(self, h):
         """Temperature [K] at geometric altitude h [m]: the US76 fit (exponential and US76
-        models), `MARS_TEMPERATURE` (``"mars"``) or the placeholder `VACUUM_TEMPERATURE`
-        (``"none"``)."""
+        models), `MARS_TEMPERATURE` (``"mars"``), ``isothermal_temperature``
+        (``"isothermal"``) or the placeholder `VACUUM_TEMPERATURE` (``"none"``)."""
         if self.model == "none":
             return _constant_like(h, VACUUM_TEMPERATURE)
         if self.model == "mars":
             return _constant_like(h, MARS_TEMPERATURE)
+        if self.model == "isothermal":
+            return _constant_like(h, self.isothermal_temperature)
         return us76_temperature(h)
 
     def speed_of_sound(self, h):
         """Speed of sound [m/s] at geometric altitude h [m]: the US76 fit (exponential and
-        US76 models), `MARS_SPEED_OF_SOUND` (``"mars"``) or the placeholder
-        `VACUUM_SPEED_OF_SOUND` (``"none"``)."""
+        US76 models), `MARS_SPEED_OF_SOUND` (``"mars"``), ``sqrt(gamma R T)``
+        (``"isothermal"``) or the placeholder `VACUUM_SPEED_OF_SOUND` (``"none"``)."""
         if self.model == "none":
             return _constant_like(h, VACUUM_SPEED_OF_SOUND)
         if self.model == "mars":
             return _constant_like(h, MARS_SPEED_OF_SOUND)
+        if self.model == "isothermal":
+            return _constant_like(h, math.sqrt(self.gamma * self.gas_constant
+                                               * self.isothermal_temperature))
         return us76_speed_of_sound(h)
