@@ -430,7 +430,7 @@ class Problem:
         body, model = self.earth.name, self.atmosphere.model
         allowed = _BODY_AIR.get(body)
         if allowed is not None and model not in allowed:
-            hint = ("" if body == "earth" else f" ({BODY_ATMOSPHERES[body]!r} is the default "
+            hint = ("" if body == "earth" else f" ({self.earth.atmosphere_model!r} is the default "
                     f"when [body] names {body!r} and [atmosphere] gives no model)")
             raise ProblemError(
                 f"atmosphere.model = {model!r} is not an atmosphere of body {body!r}: give "
