@@ -158,7 +158,7 @@ def test_bundled_problem_loads_and_validates(name):
     assert problem.description.strip()
     if name in EXPECTED_BUNDLED:
         assert "Stengel" in problem.description  # ours cite the lecture
-    assert problem.vehicle.thrust_to_weight(problem.earth.g0) > 1.0
+    assert problem.liftoff_thrust_to_weight > 1.0  # on its own body
     assert problem.replace() == problem  # validating again accepts it
 
 
@@ -308,8 +308,8 @@ BAD_INPUT = {
         r"guidance\.pitch_table = .*: give at least 2 \[time s, pitch deg\] rows"),
     "bad model": (bad_toml(top='model = "spherical"'), r"model = 'spherical': must be one of"),
     "bad atmosphere model": (
-        bad_toml(sections='[atmosphere]\nmodel = "mars"'),
-        r"atmosphere\.model = 'mars': must be one of 'exponential', 'us76'"),
+        bad_toml(sections='[atmosphere]\nmodel = "venus"'),
+        r"atmosphere\.model = 'venus': must be one of 'exponential', 'us76'"),
     "negative scale height": (
         bad_toml(sections="[atmosphere]\nscale_height = -1.0"),
         r"atmosphere\.scale_height = -1 m: must be positive"),
