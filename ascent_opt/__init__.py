@@ -11,37 +11,71 @@ trajectory's attitude program through design winds (:class:`DesignWind`) and jud
 loads, stability and thrust-vector budget from the stages' :class:`Airframe` data.
 """
 
-from importlib.metadata import PackageNotFoundError
-from importlib.metadata import version as _version
+import sys as _sys
+import types as _types
 
-from .airframe import Airframe
-from .compare import Comparison, compare
-from .earth import Earth, LaunchSite, launch_site_velocity
-from .loads import LoadsReport, wind_loads
-from .models.atmosphere import Atmosphere
-from .models.dynamics import register_model
-from .models.usermodel import define_model
-from .models.winds import DesignWind, MeasuredWind, design_cases, load_wind_cases
-from .nlp.optimize import Solution, SolveError, solve
-from .nlp.transcription import HermiteSimpson, Radau, Trapezoidal
-from .problem import (
-    Guidance,
-    InitialState,
-    Limits,
-    Problem,
-    Target,
-    bundled_problems,
-    load_problem,
-)
-from .results import LoadedResult, load_result, save_result
-from .simulation.simulate import simulate
-from .validation import ProblemError
-from .vehicle import Stage, Vehicle
+#: Where each public name is defined: they are imported on first use (PEP 562), so
+#: ``import ascent_opt.cli`` loads no CasADi and the command line can take Ctrl-C at once.
+_PUBLIC = {
+    ".airframe": ("Airframe",),
+    ".compare": ("Comparison", "compare"),
+    ".earth": ("Earth", "LaunchSite", "launch_site_velocity"),
+    ".loads": ("LoadsReport", "wind_loads"),
+    ".models.atmosphere": ("Atmosphere",),
+    ".models.dynamics": ("register_model",),
+    ".models.usermodel": ("define_model",),
+    ".models.winds": ("DesignWind", "MeasuredWind", "design_cases", "load_wind_cases"),
+    ".nlp.optimize": ("Solution", "SolveError", "solve"),
+    ".nlp.transcription": ("HermiteSimpson", "Radau", "Trapezoidal"),
+    ".problem": ("Guidance", "InitialState", "Limits", "Problem", "Target",
+                 "bundled_problems", "load_problem"),
+    ".results": ("LoadedResult", "load_result", "save_result"),
+    ".simulation.simulate": ("simulate",),
+    ".validation": ("ProblemError",),
+    ".vehicle": ("Stage", "Vehicle"),
+}
+_WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
 
-try:
-    __version__ = _version("ascent-opt")  # the installed distribution's version
-except PackageNotFoundError:  # run from a source tree that was never installed
-    __version__ = "0+unknown"
+
+def _version():
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("ascent-opt")  # the installed distribution's version
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return "0+unknown"
+
+
+def __getattr__(name):
+    """A public name, imported from its module on first use."""
+    if name == "__version__":
+        value = _version()
+    elif name in _WHERE:
+        from importlib import import_module
+
+        value = getattr(import_module(_WHERE[name], __name__), name)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted({*globals(), *__all__})
+
+
+class _Package(_types.ModuleType):
+    """The package module: importing the submodule ``ascent_opt.compare`` binds it as an
+    attribute of the package, which would hide the function ``compare``; the function
+    keeps the name (as when every name was imported at once)."""
+
+    def __setattr__(self, name, value):
+        if isinstance(value, _types.ModuleType) and name in _WHERE:
+            return
+        super().__setattr__(name, value)
+
+
+_sys.modules[__name__].__class__ = _Package
 
 __all__ = [
     "__version__",

@@ -48,15 +48,10 @@ import os
 import signal
 import sys
 import textwrap
+import threading
 from pathlib import Path
 
-from . import __version__
-from .models.signals import surface_unit, unit_text
-from .nlp.transcription import METHOD_KINDS
-from .problem import bundled_problems, load_problem, resolve_problem_path
-from .results import dumps
-from .results import result_document as _result_document
-from .validation import ProblemError
+# the standard library only: main() is running, and takes Ctrl-C, before anything heavy loads
 
 PROG = "ascent-opt"
 #: Figure formats of ``--plot``, by the file's extension.
@@ -67,6 +62,7 @@ EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141  # as if killed by SIGPIPE, like other command-line tools
+INTERRUPTED = f"{PROG}: interrupted"  # the one line of a Ctrl-C
 
 class _BadInput(Exception):
     """Bad input found by the CLI itself (reported like a ProblemError)."""
@@ -84,7 +80,34 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None) -> int:
-    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status.
+
+    Ctrl-C at any point, while the modules load too, ends the run with one line
+    ``ascent-opt: interrupted`` on stderr and status 130 (a long CasADi call stops at once:
+    :mod:`ascent_opt.interrupt`)."""
+    from . import interrupt  # the standard library only
+
+    previous = signal.getsignal(signal.SIGINT)
+    ours = previous is signal.default_int_handler and threading.current_thread() is \
+        threading.main_thread()  # a Ctrl-C the caller ignores stays ignored
+    if ours:
+        signal.signal(signal.SIGINT, interrupt.on_sigint)
+    try:
+        with interrupt.exit_on_interrupt(EXIT_INTERRUPTED, INTERRUPTED):
+            return _run(argv)
+    except KeyboardInterrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C: no traceback
+        print(INTERRUPTED, file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    finally:
+        if ours and signal.getsignal(signal.SIGINT) is interrupt.on_sigint:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _run(argv):
+    """:func:`main` but for Ctrl-C: parse, run the subcommand, report its errors."""
+    from .validation import ProblemError  # the first heavy import (NumPy)
+
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -92,10 +115,6 @@ def main(argv=None) -> int:
         return e.code if isinstance(e.code, int) else EXIT_BAD_INPUT
     try:
         return args.func(args)
-    except KeyboardInterrupt:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C: no traceback
-        print(f"{PROG}: interrupted", file=sys.stderr, flush=True)
-        return EXIT_INTERRUPTED
     except (ProblemError, _BadInput) as e:
         return _error(str(e))
     except BrokenPipeError:  # the reader went away (``ascent-opt list | head``)
@@ -110,6 +129,7 @@ def main(argv=None) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser: one block per subcommand, each ending in ``set_defaults(func=...)``."""
+    from . import __version__
     parser = _Parser(
         prog=PROG,
         description="Launch-vehicle ascent simulation and optimization.",
@@ -276,6 +296,8 @@ def _output_arguments(p, what):
 
 
 def _method_arguments(p):
+    from .nlp.transcription import METHOD_KINDS
+
     p.add_argument("--method", choices=METHOD_KINDS,
                    default=None,
                    help="Hermite-Simpson (linear controls; hs-midpoint: free midpoint "
@@ -380,6 +402,8 @@ def _cmd_solve(args) -> int:
 def format_solution(doc):
     """Readable report of a ``solve`` document (display units: km, kPa, deg; a
     nondimensional problem's plain numbers say so)."""
+    from .models.signals import unit_text
+
     lo = doc["losses"]
     lines = [
         f"{doc['problem']}: {doc['outcome'].upper()} (IPOPT {doc['status']}, "
@@ -551,6 +575,8 @@ def _cmd_loads(args) -> int:
 
 
 def _cmd_validate(args) -> int:
+    from .validation import ProblemError
+
     _check_outputs(args, None)
     try:
         problem, source = _load(args.problem)
@@ -582,6 +608,9 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_list(args) -> int:
+    from .problem import bundled_problems, load_problem
+    from .validation import ProblemError
+
     rows, status = [], EXIT_OK
     for name in bundled_problems():
         try:
@@ -648,6 +677,8 @@ def _cmd_sweep(args) -> int:
 
 def _load(name_or_path):
     """``(problem, path)`` of a bundled problem name or a .toml path; ProblemError if bad."""
+    from .problem import load_problem, resolve_problem_path
+
     path = resolve_problem_path(name_or_path)
     if path.is_dir():
         raise _BadInput(f"problem {str(path)!r} is a directory, not a .toml file")
@@ -760,6 +791,8 @@ def _error(message) -> int:
 
 def _dumps(doc):
     """:func:`ascent_opt.results.dumps`, the one JSON encoder (strict, non-finite as null)."""
+    from .results import dumps
+
     return dumps(doc)
 
 
@@ -774,11 +807,15 @@ def result_document(problem, result, source=None):
     (of every entry; ``"nondimensional"`` for a nondimensional problem's lengths and
     speeds) and ``definition`` (the whole problem as a nested dict).
     """
-    return _result_document(result, problem, source, series=False)
+    from .results import result_document as document
+
+    return document(result, problem, source, series=False)
 
 
 def _unit(doc, key):
     """The display unit of document entry ``key`` (``km`` for m, ``kPa`` for Pa)."""
+    from .models.signals import surface_unit
+
     unit = doc["units"].get(key, "")
     return surface_unit(key, unit if isinstance(unit, str) else "", display=True,
                         nondimensional=doc.get("nondimensional", False))[0]
@@ -789,6 +826,8 @@ def _shown(doc, key, fmt, value=None, with_unit=True):
     entry's unit) in display units: ``"186.103 km"``, ``"2.17 deg"`` (without ``with_unit``:
     the number alone). A nondimensional problem's lengths, speeds, times and masses are
     plain numbers (6 significant digits) followed by ``(nondimensional)``."""
+    from .models.signals import surface_unit, unit_text
+
     unit = doc["units"].get(key, "")
     shown, factor = surface_unit(key, unit if isinstance(unit, str) else "", display=True,
                                  nondimensional=doc.get("nondimensional", False))

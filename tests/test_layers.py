@@ -8,7 +8,7 @@ import ascent_opt
 
 PKG = Path(ascent_opt.__file__).parent
 LAYERS = [
-    ("base", {"validation", "forking"}),
+    ("base", {"validation", "forking", "interrupt"}),
     ("models", {"models", "earth"}),
     ("problem", {"problem", "vehicle", "pathlimits", "airframe", "schema"}),
     ("simulation", {"simulation"}),

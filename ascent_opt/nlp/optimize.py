@@ -15,10 +15,8 @@ import logging
 import math
 import os
 import re
-import signal
 import sys
 import tempfile
-import threading
 import time
 from dataclasses import replace
 from functools import lru_cache
@@ -26,6 +24,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..interrupt import in_thread, interruptible
 from ..models import binding
 from ..models.dynamics import LOSS_RATES
 from ..models.signals import names
@@ -395,7 +394,7 @@ def _solve_once(problem, method, steering, warm_start, resimulate, ipopt=None, l
     if progress:
         monitor = _Progress(built, progress)
         nlp_opts["iteration_callback"] = monitor
-    solver = ca.nlpsol("ascent", "ipopt", built.nlp, nlp_opts)
+    solver = in_thread(ca.nlpsol, "ascent", "ipopt", built.nlp, nlp_opts)  # Ctrl-C: at once
     build_s = time.perf_counter() - t0
     t1 = time.perf_counter()
     with interruptible():
@@ -426,36 +425,6 @@ def _finished(problem, method, steering, built, res, stats, opts, build_s, solve
     if not resimulate:
         return replace(sol, verdict=Verdict("unverified", ("not re-flown (resimulate=False)",)))
     return _with_resimulation(sol)
-
-
-@contextlib.contextmanager
-def interruptible():
-    """Ctrl-C during an IPOPT solve stops it at IPOPT's next check and raises
-    KeyboardInterrupt once the solver has returned (CasADi alone would turn the interrupt
-    into a failed status and carry on); further Ctrl-C meanwhile are ignored."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    hit = []
-
-    stderr = sys.stderr
-
-    def stop(signum, frame):
-        hit.append(signum)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        sys.stderr = open(os.devnull, "w")  # CasADi's warning that it caught the interrupt
-        raise KeyboardInterrupt  # CasADi catches it and stops IPOPT
-
-    previous = signal.signal(signal.SIGINT, stop)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        if sys.stderr is not stderr:
-            sys.stderr.close()
-            sys.stderr = stderr
-    if hit:
-        raise KeyboardInterrupt
 
 
 #: IPOPT statuses returned before the first iteration: CasADi then leaves ``iter_count``
@@ -596,8 +565,8 @@ def _elastic_diagnosis(problem, method, steering, opts, targets=None):
     Empty if the elastic problem does not converge either."""
     built, _, _ = build(problem, method, steering, elastic=True, targets=targets)
     opts = {**opts, "max_iter": min(int(opts.get("max_iter", 500)), 500)}
-    solver = ca.nlpsol("elastic", "ipopt", built.nlp, {"ipopt": opts, "print_time": False,
-                                                         "error_on_fail": False})
+    solver = in_thread(ca.nlpsol, "elastic", "ipopt", built.nlp,
+                       {"ipopt": opts, "print_time": False, "error_on_fail": False})
     with interruptible():
         res = solver(x0=built.x0, lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg)
     if not solver.stats().get("success", False):

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..interrupt import in_thread, interruptible
 from ..models import dynamics
 from ..models.aero import drag_ratio
 from ..pathlimits import PATH_LIMITS
@@ -244,8 +245,6 @@ class SolverCache:
             self.hits += 1
         build_s = time.perf_counter() - t0
         t1 = time.perf_counter()
-        from .optimize import interruptible
-
         with interruptible():
             res = solver(lbx=built.lbx, ubx=built.ubx, lbg=built.lbg, ubg=built.ubg, p=p,
                          **args)
@@ -280,8 +279,8 @@ class SolverCache:
 
 
 def _nlpsol(built, options):
-    return ca.nlpsol("ascent", "ipopt", built.nlp, {"ipopt": options, "print_time": False,
-                                                     "error_on_fail": False})
+    return in_thread(ca.nlpsol, "ascent", "ipopt", built.nlp,
+                     {"ipopt": options, "print_time": False, "error_on_fail": False})
 
 
 def trim_sensitive(problem, objective=None, targets=None):

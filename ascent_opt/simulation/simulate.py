@@ -23,6 +23,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..interrupt import interruptible
 from ..models import dynamics
 from ..models.binding import (
     budget_start,
@@ -190,7 +191,8 @@ class Flight:
             t0, x0, dt = args
             fn = integ.grid if what == "grid" else integ.step
             try:
-                sol = fn(x0=x0 / scale, p=np.concatenate([[t0, dt], scale, p, w]))
+                with interruptible():  # Ctrl-C: KeyboardInterrupt, not a failed integration
+                    sol = fn(x0=x0 / scale, p=np.concatenate([[t0, dt], scale, p, w]))
             except RuntimeError as e:
                 raise SimulationError(
                     f"integrator failed in phase {name} at t = {t0:.1f} s: {_cvodes_flag(e)}"
