@@ -60,6 +60,7 @@ DEFAULT_PROBLEM = "two_stage"
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_NOT_SAVED = 3  # the result was printed, but a file it was to be written to was not
 EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141  # as if killed by SIGPIPE, like other command-line tools
 INTERRUPTED = f"{PROG}: interrupted"  # the one line of a Ctrl-C
@@ -347,16 +348,16 @@ def _cmd_simulate(args) -> int:
     _check_outputs(args, source)
     traj = simulate(problem)
     doc = result_document(problem, traj, source)
-    _write_out(args.out, doc, traj, problem, source)
-    if args.plot is not None:
+
+    def figure():
         from .plotting import dashboard
 
-        fig = dashboard(traj, labels=[f"{problem.guidance.program.replace('_', ' ')} "
-                                      "(simulated)"], limits=problem.limits,
-                        title=f"{problem.name}: {traj.message}", problem=problem)
-        _save_figure(fig, args.plot)
-    _print_report(args, doc, format_summary(doc))
-    return EXIT_OK if traj.success else EXIT_FAILED
+        return dashboard(traj, labels=[f"{problem.guidance.program.replace('_', ' ')} "
+                                       "(simulated)"], limits=problem.limits,
+                         title=f"{problem.name}: {traj.message}", problem=problem)
+
+    return _finish(args, doc, format_summary(doc), EXIT_OK if traj.success else EXIT_FAILED,
+                   lambda path: _write_out(path, doc, traj, problem, source), figure)
 
 
 def _cmd_solve(args) -> int:
@@ -379,24 +380,26 @@ def _cmd_solve(args) -> int:
         from .sensitivity import sensitivities
 
         doc["sensitivities"] = sensitivities(sol) if sol.converged else None
-    unwritten = not _write_out(args.out, doc, sol if sol.resimulation is not None else None,
-                               problem, source)
+    flown = sol if sol.resimulation is not None else None
+    unwritten = args.out is not None and args.out.suffix.lower() == ".csv" and flown is None
     if unwritten:  # a failed solve has no flown trajectory: reported, no table written
         args.out = None
-    if args.plot is not None:
+
+    def figure():
         from .plotting import dashboard
 
         state = "verified" if sol.success else f"{sol.outcome.upper()}: {sol.status}"
-        fig = dashboard(sol, losses=True, title=f"{problem.name} ({state})")
-        _save_figure(fig, args.plot)
+        return dashboard(sol, losses=True, title=f"{problem.name} ({state})")
+
     text = format_solution(doc)
     if args.sensitivities and not sol.converged:
         text += "\nsensitivities: none (the solve did not converge)"
-    _print_report(args, doc, text)
+    status = _finish(args, doc, text, EXIT_OK if sol.success else EXIT_FAILED,
+                     lambda path: _write_out(path, doc, flown, problem, source), figure)
     if unwritten:
         _error("--out: no CSV written, the solve produced no re-flight to tabulate (use a "
                ".json file for its report)")
-    return EXIT_OK if sol.success else EXIT_FAILED
+    return status
 
 
 def format_solution(doc):
@@ -476,17 +479,19 @@ def _cmd_compare(args) -> int:
     result = compare(problem, tuple(args.pitchover) if args.pitchover else None, method,
                      log_file=args.log, ipopt=_ipopt(args), progress=args.progress)
     doc = comparison_document(result, source)
-    if args.out is not None:
-        write_atomic(args.out, comparison_csv(result) if args.out.suffix.lower() == ".csv"
+
+    def out(path):
+        write_atomic(path, comparison_csv(result) if path.suffix.lower() == ".csv"
                      else _dumps(doc) + "\n")
-    if args.plot is not None:
+
+    def figure():
         from .plotting import dashboard
 
-        fig = dashboard(result, losses=True,
-                        title=f"{problem.name}: {problem.objective.replace('_', ' ')}")
-        _save_figure(fig, args.plot)
-    _print_report(args, doc, result.table(), "table")
-    return EXIT_OK if result.success else EXIT_FAILED
+        return dashboard(result, losses=True,
+                         title=f"{problem.name}: {problem.objective.replace('_', ' ')}")
+
+    return _finish(args, doc, result.table(), EXIT_OK if result.success else EXIT_FAILED,
+                   out, figure, "table")
 
 
 def comparison_document(result, source=None):
@@ -559,19 +564,18 @@ def _cmd_loads(args) -> int:
     report = wind_loads(problem, nominal, winds)
     doc = {"source": str(source), "nominal_from": origin, **report.summary(), **outcome}
     doc["success"] = report.flyable and verified  # an unverified optimum is no success
-    if args.out is not None:
-        write_atomic(args.out, _dumps(doc) + "\n")
-    if args.plot is not None:
+
+    def figure():
         from .plotting import loads_dashboard
 
-        _save_figure(loads_dashboard(report, title=f"{problem.name}: {report.verdict}"),
-                     args.plot)
+        return loads_dashboard(report, title=f"{problem.name}: {report.verdict}")
+
     text = f"{problem.name}: attitude program of the {origin}\n" + report.table()
     if not verified:
         text += (f"\nnot verified ({sol.verdict.text()}): these are the loads of an "
                  "unverified optimum")
-    _print_report(args, doc, text)
-    return EXIT_OK if report.flyable and verified else EXIT_FAILED
+    return _finish(args, doc, text, EXIT_OK if report.flyable and verified else EXIT_FAILED,
+                   lambda path: write_atomic(path, _dumps(doc) + "\n"), figure)
 
 
 def _cmd_validate(args) -> int:
@@ -597,14 +601,14 @@ def _cmd_validate(args) -> int:
         "liftoff_thrust_to_weight": v.thrust_to_weight(problem.earth.g0),
         "objective": problem.objective,
     }
-    if args.out is not None:
-        write_atomic(args.out, _dumps(doc) + "\n")
-    if args.plot is not None:
+
+    def figure():
         from .plotting import plot_problem
 
-        _save_figure(plot_problem(problem), args.plot)
-    print(_dumps(doc) if args.json else f"ok: {problem.name}")
-    return EXIT_OK
+        return plot_problem(problem)
+
+    return _finish(args, doc, f"ok: {problem.name}", EXIT_OK,
+                   lambda path: write_atomic(path, _dumps(doc) + "\n"), figure)
 
 
 def _cmd_list(args) -> int:
@@ -716,18 +720,13 @@ def _new_log(path):
 
 def _write_out(path, doc, obj, problem, source):
     """``--out``: the JSON document (.json) or the time series of the flown ``obj``
-    (.csv); False where a CSV was asked for and nothing was flown (a failed solve)."""
-    if path is None:
-        return True
+    (.csv; a failed solve has none: :func:`_cmd_solve` does not ask for it)."""
     if path.suffix.lower() == ".csv":
-        if obj is None:
-            return False
         from .results import save_result
 
         save_result(obj, path, problem=problem, source=source)
     else:
         write_atomic(path, _dumps(doc) + "\n")
-    return True
 
 
 def write_atomic(path, text):
@@ -750,7 +749,8 @@ def _save_figure(fig, path, dpi=120):
 
 def _check_outputs(args, source):
     """Check every output path before any work: suffix, an existing writable directory,
-    not a directory itself, not the problem file that was read."""
+    not a directory, FIFO or device itself, not the problem file that was read (an
+    existing regular file is replaced, and the output says so: see :func:`_finish`)."""
     _check_suffix(getattr(args, "out", None), ".json" if args.func in (_cmd_validate, _cmd_loads)
                   else (".json", ".csv"), "--out")
     _check_suffix(getattr(args, "plot", None), PLOT_SUFFIXES, "--plot")
@@ -767,8 +767,61 @@ def _check_outputs(args, source):
             raise _BadInput(f"{name} is a directory; give a file name")
         if not os.access(parent, os.W_OK):
             raise _BadInput(f"{name}: the directory {str(parent)!r} is not writable")
+        if path.exists() and not path.is_file():  # a FIFO, a device: no rename over it
+            raise _BadInput(f"{name} is not a regular file (a FIFO, device or socket); "
+                            "give the name of a file")
         if source is not None and path.exists() and path.resolve() == Path(source).resolve():
             raise _BadInput(f"{name} is the problem file that was read; write elsewhere")
+
+
+def _finish(args, doc, text, status, write_out, figure, out_name="results"):
+    """Print the result, then write its files; return the exit status.
+
+    The result comes first on stdout (``doc`` as JSON with ``--json``, else ``text``), so
+    a file that cannot be written (a full disk) never costs it. Then ``--out`` is written
+    by ``write_out(path)`` and ``--plot`` saves ``figure()``; the text says where
+    (``results written to FILE``, ``... (replaced the file that was there)``; with
+    ``--json`` a replaced file is one line on stderr). ``--log``, written by IPOPT, is
+    checked to be whole. Each file that was not written is one line
+    ``ascent-opt: error: --out 'FILE': not written: <reason>`` on stderr and makes the
+    status :data:`EXIT_NOT_SAVED`; else it is ``status``."""
+    print(_dumps(doc) if args.json else text, flush=True)
+    saved = True
+    files = (("out", out_name, write_out), ("plot", "plot", lambda p: _save_figure(figure(), p)))
+    for flag, what, write in files:
+        path = getattr(args, flag, None)
+        if path is None:
+            continue
+        existed = path.exists()
+        try:
+            write(path)
+        except OSError as e:
+            _error(f"--{flag} {str(path)!r}: not written: {e.strerror or e}")
+            saved = False
+            continue
+        replaced = " (replaced the file that was there)" if existed else ""
+        if not args.json:
+            print(f"{what} written to {path}{replaced}", flush=True)
+        elif existed:
+            print(f"{PROG}: replaced {path} (--{flag})", file=sys.stderr, flush=True)
+    log = getattr(args, "log", None)
+    if log is not None and not _whole_log(log):
+        _error(f"--log {str(log)!r}: incomplete: IPOPT could not write all of its log "
+               "(is the disk full?)")
+        saved = False
+    return status if saved else EXIT_NOT_SAVED
+
+
+def _whole_log(path):
+    """Whether IPOPT's log ``path`` ends with its ``EXIT:`` line (IPOPT's writes to its
+    log fail silently: a full disk leaves it cut short or empty)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(max(0, os.fstat(f.fileno()).st_size - 4096))
+            lines = f.read().decode(errors="replace").rstrip("\n").splitlines()
+    except OSError:
+        return False
+    return bool(lines) and lines[-1].startswith("EXIT:")
 
 
 def _print_report(args, doc, text, out_name="results"):

@@ -106,10 +106,14 @@ def by_field(name):
 
 def peaks(limits, flight):
     """Each path limit in force against a flown Trajectory: ``{field: {"limit", "peak",
-    "time", "excess"}}`` in SI (excess relative: +0.012 is 1.2 % over)."""
+    "time", "excess"}}`` in SI (excess relative: +0.012 is 1.2 % over). A limit whose
+    output is undefined all along the flight (an angle of attack that never moves through
+    the air faster than :data:`MOVING`) does not apply and is left out."""
     out = {}
     for pl in active(limits):
         excess = pl.excess(flight, limits)
+        if not np.isfinite(excess).any():
+            continue
         k = int(np.argmax(excess))
         value = pl.value(limits)
         out[pl.field] = {"limit": value, "peak": float(value * (1.0 + excess[k])),

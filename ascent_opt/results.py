@@ -416,17 +416,29 @@ def write_atomic(path, text):
     """Write ``text`` to ``path`` through a temporary file in the same directory and a
     rename, so ``path`` holds either its old content or all of the new, never a part; the
     file gets the permissions of a newly created one (0666 less the umask), as ``open``
-    gives, not the temporary file's 0600."""
+    gives, not the temporary file's 0600.
+
+    An existing ``path`` that is no regular file (a FIFO, a device) is refused (the rename
+    would put a file in its place): ValueError. A failure (a full disk, a directory one
+    cannot write in) raises the OSError with ``path`` as its file name, never the
+    temporary file's."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    if path.exists() and not path.is_file():
+        raise ValueError(f"{str(path)!r} is not a regular file (a FIFO, device or socket); "
+                         "write to a file")
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
+    except BaseException as e:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        if isinstance(e, OSError) and e.errno is not None:
+            raise OSError(e.errno, e.strerror, str(path)) from None  # its subclass, by errno
         raise
 
 

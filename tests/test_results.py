@@ -16,6 +16,7 @@ import pytest
 from ascent_opt import (
     HermiteSimpson,
     LoadedResult,
+    bundled_problems,
     load_problem,
     load_result,
     save_result,
@@ -312,3 +313,33 @@ def test_a_nondimensional_csv_names_its_time_so(tmp_path):
     header = next(line for line in path.read_text().splitlines() if not line.startswith("#"))
     assert header.startswith("time [nondimensional],phase [-],altitude [nondimensional]")
     assert load_result(path).time.size > 10
+
+
+def _nulls(value, where="path_limits"):
+    """Where ``value`` (nested dicts) holds None."""
+    if isinstance(value, dict):
+        return [w for k, v in value.items() for w in _nulls(v, f"{where}.{k}")]
+    return [where] if value is None else []
+
+
+@pytest.mark.parametrize("name", bundled_problems())
+def test_path_limits_that_do_not_apply_are_left_out_not_null(name):
+    """Before: ``path_limits.max_angle_of_attack.peak = null`` in every goddard_cops
+    document (its air speed never exceeds 1 m/s, where an angle of attack is defined)."""
+    from ascent_opt.pathlimits import MOVING
+
+    problem = load_problem(name)
+    traj = simulate(problem)
+    doc = json.loads(dumps(result_document(traj, problem)))
+    assert _nulls(doc["path_limits"]) == []
+    undefined = float(np.max(traj["air_speed"])) <= MOVING
+    assert ("max_angle_of_attack" in doc["path_limits"]) is not undefined
+    assert doc["units"]["path_limits"].keys() == doc["path_limits"].keys()
+    if name == "goddard_cops":
+        assert undefined and doc["path_limits"] == {}
+
+
+def test_a_solve_document_leaves_out_the_limit_that_does_not_apply():
+    sol = solve(load_problem("goddard_cops"))
+    doc = json.loads(dumps(result_document(sol, series=False)))
+    assert max(sol.resimulation["air_speed"]) < 1.0 and doc["path_limits"] == {}
