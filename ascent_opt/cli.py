@@ -23,7 +23,10 @@ it defaults to the demo problem ``two_stage``.
 time series with units and the summary and problem as ``#`` comment lines (``.csv``,
 see :mod:`ascent_opt.results`); ``--plot`` saves the dashboard of
 :func:`ascent_opt.plotting.dashboard` (``validate``: the model inputs) as PNG, PDF or SVG
-by the file's extension.
+by the file's extension. The result is printed first, then its files are written; an
+existing file is replaced (the output says ``... (replaced the file that was there)``;
+with ``--json``, one line on stderr), one that is not a regular file (a FIFO, a device)
+is refused.
 
 Exit status: 0 only on a verified result (a flight that ended as planned; a solve whose
 independent re-flight meets every path limit and target, see :mod:`ascent_opt.nlp.verify`),
@@ -33,8 +36,12 @@ the winds or an optimum that is not verified; the JSON is still printed with
 ``"success": false``, the ``outcome`` and the reasons, and the table marks the column;
 a ``loads`` nominal flight that fails gives one line on stderr instead of a report),
 2 on bad input (an invalid
-or missing problem, a file that cannot be written, or a usage error), 130 when
-interrupted (Ctrl-C: the solve stops at once, one line on stderr, no result file). Bad
+or missing problem, an output path that cannot be written, found before any work, or a
+usage error), 3 when the result was printed but a file was not written (a full disk:
+``--out``, ``--plot``, or an IPOPT ``--log`` cut short; one line on stderr per file,
+whatever the result's own status), 130 when interrupted (Ctrl-C: at once, also while
+the modules load, a solver is built or CVODES integrates; one line on stderr, no result
+file). Bad
 input is reported as one line ``ascent-opt: error: <message>`` on stderr, never as a
 traceback.
 

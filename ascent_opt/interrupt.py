@@ -95,7 +95,8 @@ def in_thread(fn, *args, **kwargs):
             done.release()
 
     # a lock, not Thread.join: an interrupted join of Python 3.11 takes the thread as ended
-    threading.Thread(target=work, name=f"ascent_opt {getattr(fn, '__name__', fn)}").start()
+    worker = threading.Thread(target=work, name=f"ascent_opt {getattr(fn, '__name__', fn)}")
+    worker.start()
     try:
         done.acquire()  # a signal interrupts the wait
     except KeyboardInterrupt:
@@ -110,6 +111,7 @@ def in_thread(fn, *args, **kwargs):
         finally:
             signal.signal(signal.SIGINT, previous)
         raise
+    worker.join()  # it has returned: gone at once (a process with one thread may fork)
     if "error" in box:
         raise box.pop("error")
     return box["value"]

@@ -108,9 +108,11 @@ def test_a_ctrl_c_inside_casadis_wrapper_comes_again():
 
 
 def test_in_thread_returns_raises_and_waits_for_the_call_when_interrupted():
+    threads = threading.active_count()
     assert interrupt.in_thread(divmod, 7, 2) == (3, 1)
     with pytest.raises(ZeroDivisionError):
         interrupt.in_thread(divmod, 1, 0)
+    assert threading.active_count() == threads  # no thread left: forking stays possible
     main = threading.main_thread().ident
     threading.Timer(0.1, signal.pthread_kill, (main, signal.SIGINT)).start()
     t0 = time.perf_counter()
