@@ -12,7 +12,8 @@ the pitch-over speed, and the model's 1/V is regularized so it is finite anyway.
 
 A flight that does not end as planned (ground impact, no lift-off, stop altitude not
 reached, integrator failure, time that does not advance) is returned with
-``success = False`` and the reason in ``message``; see :func:`simulate`.
+``success = False`` and the reason in ``message``; see :func:`simulate`. Ctrl-C during an
+integration stops CVODES at once and raises KeyboardInterrupt (it is no failed flight).
 """
 
 import math
