@@ -17,8 +17,8 @@ CasADi's C++ would hold a Ctrl-C until it returns. Two kinds of call are covered
 
 And one handler, :func:`on_sigint`, for a program that wants every Ctrl-C to arrive
 (the command line): CasADi's Python wrapper swallows an exception raised while it converts
-its arguments, so a KeyboardInterrupt raised there would be lost; it is raised again
-20 ms later instead.
+its arguments, so a KeyboardInterrupt raised there would be lost; there the handler
+raises nothing and sends the signal again 20 ms later.
 
 Standard library only: the command line imports this before anything heavy.
 """
