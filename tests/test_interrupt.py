@@ -119,3 +119,18 @@ def test_in_thread_returns_raises_and_waits_for_the_call_when_interrupted():
     with pytest.raises(KeyboardInterrupt):  # outside the command line: after the call
         interrupt.in_thread(time.sleep, 0.6)
     assert 0.6 <= time.perf_counter() - t0 < 0.6 + LATENCY
+
+
+def test_an_interrupted_batch_raises_keyboard_interrupt(tmp_path):
+    """The batch simulator likewise (before: the interrupted mapped integration counted as
+    failed flights, flown again one by one, and the batch ran to its end)."""
+    from ascent_opt.simulation.batch import simulate_batch
+
+    problem = load_problem(long_flight(tmp_path))
+    timer = threading.Timer(1.0, signal.pthread_kill,
+                            (threading.main_thread().ident, signal.SIGINT))
+    t0 = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        simulate_batch([problem] * 2, jit=False)
+    assert time.perf_counter() - t0 < 1.0 + LATENCY

@@ -59,6 +59,7 @@ import casadi as ca
 import numpy as np
 
 from ..forking import fork_context
+from ..interrupt import interruptible
 from ..models import dynamics
 from ..models.aero import drag_ratio
 from ..problem import Problem
@@ -611,9 +612,10 @@ def _runs(fn, reqs):
     for lo, hi, size in _chunks(len(reqs)):
         f = _mapped(fn, size)
         try:
-            xf, qf = _call(f, {f.index_in("x0"): _padded(z0, lo, hi, size),
-                               f.index_in("p"): _padded(par, lo, hi, size)},
-                           [f.index_out("xf"), f.index_out("qf")])
+            with interruptible():  # Ctrl-C: KeyboardInterrupt, not failed flights
+                xf, qf = _call(f, {f.index_in("x0"): _padded(z0, lo, hi, size),
+                                   f.index_in("p"): _padded(par, lo, hi, size)},
+                               [f.index_out("xf"), f.index_out("qf")])
         except RuntimeError:
             if hi - lo == 1:
                 answers.append(None)
