@@ -63,7 +63,7 @@ def test_ctrl_c_stops_a_long_simulation_at_once(tmp_path, delay):
 
 def test_ctrl_c_stops_a_solve_during_its_build(tmp_path):
     """Building IPOPT's solver for Trapezoidal(3000) is one C++ call of 1-5 s that never
-    checks for Ctrl-C: it now runs in a worker thread. Before: 0.4-1.9 s late, and with
+    checks for Ctrl-C: it now runs in a worker thread (0.01-0.2 s). Before: 0.4-2.4 s late; with
     the worker thread alone (no exit at once) a crash at exit (std::terminate)."""
     status, out, err, seconds = interrupt_after(
         1.2, "solve", "two_stage", "--method", "trapezoidal", "--nodes", "3000", "--progress",
