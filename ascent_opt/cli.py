@@ -25,7 +25,10 @@ it defaults to the demo problem ``two_stage``.
 time series with units and the summary and problem as ``#`` comment lines (``.csv``,
 see :mod:`ascent_opt.results`); ``--plot`` saves the dashboard of
 :func:`ascent_opt.plotting.dashboard` (``validate``: the model inputs) as PNG, PDF or SVG
-by the file's extension.
+by the file's extension. The result is printed first, then its files are written; an
+existing file is replaced (the output says ``... (replaced the file that was there)``;
+with ``--json``, one line on stderr), one that is not a regular file (a FIFO, a device)
+is refused.
 
 Exit status: 0 only on a verified result (a flight that ended as planned; a solve whose
 independent re-flight meets every path limit and target, see :mod:`ascent_opt.nlp.verify`),
@@ -36,9 +39,13 @@ or an optimum that is not verified; the JSON is still printed with
 ``"success": false``, the ``outcome`` and the reasons, and the table marks the column;
 a ``loads`` nominal flight that fails gives one line on stderr instead of a report),
 2 on bad input (an invalid
-or missing problem, a file that cannot be written, or a usage error), 130 when
-interrupted (Ctrl-C: the solve stops at once, one line on stderr, no result file), 143
-when ``sweep`` is terminated (SIGTERM: its workers stopped, its store left whole). Bad
+or missing problem, an output path that cannot be written, found before any work, or a
+usage error), 3 when the result was printed but a file was not written (a full disk:
+``--out``, ``--plot``, or an IPOPT ``--log`` cut short; one line on stderr per file,
+whatever the result's own status), 130 when interrupted (Ctrl-C: at once, also while
+the modules load, a solver is built or CVODES integrates; one line on stderr, no result
+file), 143 when ``sweep`` is terminated (SIGTERM: its workers stopped, its store left
+whole). Bad
 input is reported as one line ``ascent-opt: error: <message>`` on stderr, never as a
 traceback.
 
@@ -56,13 +63,7 @@ import textwrap
 import threading
 from pathlib import Path
 
-from . import __version__
-from .models.signals import surface_unit, unit_text
-from .nlp.transcription import METHOD_KINDS
-from .problem import bundled_problems, load_problem, resolve_problem_path
-from .results import dumps
-from .results import result_document as _result_document
-from .validation import ProblemError
+# the standard library only: main() is running, and takes Ctrl-C, before anything heavy loads
 
 PROG = "ascent-opt"
 #: Figure formats of ``--plot``, by the file's extension.
@@ -71,9 +72,11 @@ DEFAULT_PROBLEM = "two_stage"
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_NOT_SAVED = 3  # the result was printed, but a file it was to be written to was not
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a process ended by it
 EXIT_BROKEN_PIPE = 141  # as if killed by SIGPIPE, like other command-line tools
+INTERRUPTED = f"{PROG}: interrupted"  # the one line of a Ctrl-C
 
 class _BadInput(Exception):
     """Bad input found by the CLI itself (reported like a ProblemError)."""
@@ -91,7 +94,34 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None) -> int:
-    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status.
+
+    Ctrl-C at any point, while the modules load too, ends the run with one line
+    ``ascent-opt: interrupted`` on stderr and status 130 (a long CasADi call stops at once:
+    :mod:`ascent_opt.interrupt`)."""
+    from . import interrupt  # the standard library only
+
+    previous = signal.getsignal(signal.SIGINT)
+    ours = previous is signal.default_int_handler and threading.current_thread() is \
+        threading.main_thread()  # a Ctrl-C the caller ignores stays ignored
+    if ours:
+        signal.signal(signal.SIGINT, interrupt.on_sigint)
+    try:
+        with interrupt.exit_on_interrupt(EXIT_INTERRUPTED, INTERRUPTED):
+            return _run(argv)
+    except KeyboardInterrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C: no traceback
+        print(INTERRUPTED, file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    finally:
+        if ours and signal.getsignal(signal.SIGINT) is interrupt.on_sigint:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _run(argv):
+    """:func:`main` but for Ctrl-C: parse, run the subcommand, report its errors."""
+    from .validation import ProblemError  # the first heavy import (NumPy)
+
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -99,10 +129,6 @@ def main(argv=None) -> int:
         return e.code if isinstance(e.code, int) else EXIT_BAD_INPUT
     try:
         return args.func(args)
-    except KeyboardInterrupt:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C: no traceback
-        print(f"{PROG}: interrupted", file=sys.stderr, flush=True)
-        return EXIT_INTERRUPTED
     except (ProblemError, _BadInput) as e:
         return _error(str(e))
     except BrokenPipeError:  # the reader went away (``ascent-opt list | head``)
@@ -117,6 +143,7 @@ def main(argv=None) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser: one block per subcommand, each ending in ``set_defaults(func=...)``."""
+    from . import __version__
     parser = _Parser(
         prog=PROG,
         description="Launch-vehicle ascent simulation and optimization.",
@@ -294,6 +321,8 @@ def _output_arguments(p, what):
 
 
 def _method_arguments(p):
+    from .nlp.transcription import METHOD_KINDS
+
     p.add_argument("--method", choices=METHOD_KINDS,
                    default=None,
                    help="Hermite-Simpson (linear controls; hs-midpoint: free midpoint "
@@ -343,16 +372,16 @@ def _cmd_simulate(args) -> int:
     _check_outputs(args, source)
     traj = simulate(problem)
     doc = result_document(problem, traj, source)
-    _write_out(args.out, doc, traj, problem, source)
-    if args.plot is not None:
+
+    def figure():
         from .plotting import dashboard
 
-        fig = dashboard(traj, labels=[f"{problem.guidance.program.replace('_', ' ')} "
-                                      "(simulated)"], limits=problem.limits,
-                        title=f"{problem.name}: {traj.message}", problem=problem)
-        _save_figure(fig, args.plot)
-    _print_report(args, doc, format_summary(doc))
-    return EXIT_OK if traj.success else EXIT_FAILED
+        return dashboard(traj, labels=[f"{problem.guidance.program.replace('_', ' ')} "
+                                       "(simulated)"], limits=problem.limits,
+                         title=f"{problem.name}: {traj.message}", problem=problem)
+
+    return _finish(args, doc, format_summary(doc), EXIT_OK if traj.success else EXIT_FAILED,
+                   lambda path: _write_out(path, doc, traj, problem, source), figure)
 
 
 def _cmd_solve(args) -> int:
@@ -375,29 +404,33 @@ def _cmd_solve(args) -> int:
         from .sensitivity import sensitivities
 
         doc["sensitivities"] = sensitivities(sol) if sol.converged else None
-    unwritten = not _write_out(args.out, doc, sol if sol.resimulation is not None else None,
-                               problem, source)
+    flown = sol if sol.resimulation is not None else None
+    unwritten = args.out is not None and args.out.suffix.lower() == ".csv" and flown is None
     if unwritten:  # a failed solve has no flown trajectory: reported, no table written
         args.out = None
-    if args.plot is not None:
+
+    def figure():
         from .plotting import dashboard
 
         state = "verified" if sol.success else f"{sol.outcome.upper()}: {sol.status}"
-        fig = dashboard(sol, losses=True, title=f"{problem.name} ({state})")
-        _save_figure(fig, args.plot)
+        return dashboard(sol, losses=True, title=f"{problem.name} ({state})")
+
     text = format_solution(doc)
     if args.sensitivities and not sol.converged:
         text += "\nsensitivities: none (the solve did not converge)"
-    _print_report(args, doc, text)
+    status = _finish(args, doc, text, EXIT_OK if sol.success else EXIT_FAILED,
+                     lambda path: _write_out(path, doc, flown, problem, source), figure)
     if unwritten:
         _error("--out: no CSV written, the solve produced no re-flight to tabulate (use a "
                ".json file for its report)")
-    return EXIT_OK if sol.success else EXIT_FAILED
+    return status
 
 
 def format_solution(doc):
     """Readable report of a ``solve`` document (display units: km, kPa, deg; a
     nondimensional problem's plain numbers say so)."""
+    from .models.signals import unit_text
+
     lo = doc["losses"]
     lines = [
         f"{doc['problem']}: {doc['outcome'].upper()} (IPOPT {doc['status']}, "
@@ -470,17 +503,19 @@ def _cmd_compare(args) -> int:
     result = compare(problem, tuple(args.pitchover) if args.pitchover else None, method,
                      log_file=args.log, ipopt=_ipopt(args), progress=args.progress)
     doc = comparison_document(result, source)
-    if args.out is not None:
-        write_atomic(args.out, comparison_csv(result) if args.out.suffix.lower() == ".csv"
+
+    def out(path):
+        write_atomic(path, comparison_csv(result) if path.suffix.lower() == ".csv"
                      else _dumps(doc) + "\n")
-    if args.plot is not None:
+
+    def figure():
         from .plotting import dashboard
 
-        fig = dashboard(result, losses=True,
-                        title=f"{problem.name}: {problem.objective.replace('_', ' ')}")
-        _save_figure(fig, args.plot)
-    _print_report(args, doc, result.table(), "table")
-    return EXIT_OK if result.success else EXIT_FAILED
+        return dashboard(result, losses=True,
+                         title=f"{problem.name}: {problem.objective.replace('_', ' ')}")
+
+    return _finish(args, doc, result.table(), EXIT_OK if result.success else EXIT_FAILED,
+                   out, figure, "table")
 
 
 def comparison_document(result, source=None):
@@ -558,22 +593,23 @@ def _cmd_loads(args) -> int:
     if not verified:
         doc["reasons"] = doc["reasons"] + summary["reasons"]
     doc["success"] = report.flyable and verified  # an unverified optimum is no success
-    if args.out is not None:
-        write_atomic(args.out, _dumps(doc) + "\n")
-    if args.plot is not None:
+
+    def figure():
         from .plotting import loads_dashboard
 
-        _save_figure(loads_dashboard(report, title=f"{problem.name}: {report.verdict}"),
-                     args.plot)
+        return loads_dashboard(report, title=f"{problem.name}: {report.verdict}")
+
     text = f"{problem.name}: attitude program of the {origin}\n" + report.table()
     if not verified:
         text += (f"\nnot verified ({sol.verdict.text()}): these are the loads of an "
                  "unverified optimum")
-    _print_report(args, doc, text)
-    return EXIT_OK if report.flyable and verified else EXIT_FAILED
+    return _finish(args, doc, text, EXIT_OK if report.flyable and verified else EXIT_FAILED,
+                   lambda path: write_atomic(path, _dumps(doc) + "\n"), figure)
 
 
 def _cmd_validate(args) -> int:
+    from .validation import ProblemError
+
     _check_outputs(args, None)
     try:
         problem, source = _load(args.problem)
@@ -594,17 +630,20 @@ def _cmd_validate(args) -> int:
         "liftoff_thrust_to_weight": problem.liftoff_thrust_to_weight,
         "objective": problem.objective,
     }
-    if args.out is not None:
-        write_atomic(args.out, _dumps(doc) + "\n")
-    if args.plot is not None:
+
+    def figure():
         from .plotting import plot_problem
 
-        _save_figure(plot_problem(problem), args.plot)
-    print(_dumps(doc) if args.json else f"ok: {problem.name}")
-    return EXIT_OK
+        return plot_problem(problem)
+
+    return _finish(args, doc, f"ok: {problem.name}", EXIT_OK,
+                   lambda path: write_atomic(path, _dumps(doc) + "\n"), figure)
 
 
 def _cmd_list(args) -> int:
+    from .problem import bundled_problems, load_problem
+    from .validation import ProblemError
+
     rows, status = [], EXIT_OK
     for name in bundled_problems():
         try:
@@ -737,6 +776,8 @@ def _tls_security(args):
 
 def _load(name_or_path):
     """``(problem, path)`` of a bundled problem name or a .toml path; ProblemError if bad."""
+    from .problem import load_problem, resolve_problem_path
+
     path = resolve_problem_path(name_or_path)
     if path.is_dir():
         raise _BadInput(f"problem {str(path)!r} is a directory, not a .toml file")
@@ -774,18 +815,13 @@ def _new_log(path):
 
 def _write_out(path, doc, obj, problem, source):
     """``--out``: the JSON document (.json) or the time series of the flown ``obj``
-    (.csv); False where a CSV was asked for and nothing was flown (a failed solve)."""
-    if path is None:
-        return True
+    (.csv; a failed solve has none: :func:`_cmd_solve` does not ask for it)."""
     if path.suffix.lower() == ".csv":
-        if obj is None:
-            return False
         from .results import save_result
 
         save_result(obj, path, problem=problem, source=source)
     else:
         write_atomic(path, _dumps(doc) + "\n")
-    return True
 
 
 def write_atomic(path, text):
@@ -808,7 +844,8 @@ def _save_figure(fig, path, dpi=120):
 
 def _check_outputs(args, source):
     """Check every output path before any work: suffix, an existing writable directory,
-    not a directory itself, not the problem file that was read."""
+    not a directory, FIFO or device itself, not the problem file that was read (an
+    existing regular file is replaced, and the output says so: see :func:`_finish`)."""
     _check_suffix(getattr(args, "out", None), ".json" if args.func in (_cmd_validate, _cmd_loads)
                   else (".json", ".csv"), "--out")
     _check_suffix(getattr(args, "plot", None), PLOT_SUFFIXES, "--plot")
@@ -825,8 +862,61 @@ def _check_outputs(args, source):
             raise _BadInput(f"{name} is a directory; give a file name")
         if not os.access(parent, os.W_OK):
             raise _BadInput(f"{name}: the directory {str(parent)!r} is not writable")
+        if path.exists() and not path.is_file():  # a FIFO, a device: no rename over it
+            raise _BadInput(f"{name} is not a regular file (a FIFO, device or socket); "
+                            "give the name of a file")
         if source is not None and path.exists() and path.resolve() == Path(source).resolve():
             raise _BadInput(f"{name} is the problem file that was read; write elsewhere")
+
+
+def _finish(args, doc, text, status, write_out, figure, out_name="results"):
+    """Print the result, then write its files; return the exit status.
+
+    The result comes first on stdout (``doc`` as JSON with ``--json``, else ``text``), so
+    a file that cannot be written (a full disk) never costs it. Then ``--out`` is written
+    by ``write_out(path)`` and ``--plot`` saves ``figure()``; the text says where
+    (``results written to FILE``, ``... (replaced the file that was there)``; with
+    ``--json`` a replaced file is one line on stderr). ``--log``, written by IPOPT, is
+    checked to be whole. Each file that was not written is one line
+    ``ascent-opt: error: --out 'FILE': not written: <reason>`` on stderr and makes the
+    status :data:`EXIT_NOT_SAVED`; else it is ``status``."""
+    print(_dumps(doc) if args.json else text, flush=True)
+    saved = True
+    files = (("out", out_name, write_out), ("plot", "plot", lambda p: _save_figure(figure(), p)))
+    for flag, what, write in files:
+        path = getattr(args, flag, None)
+        if path is None:
+            continue
+        existed = path.exists()
+        try:
+            write(path)
+        except OSError as e:
+            _error(f"--{flag} {str(path)!r}: not written: {e.strerror or e}")
+            saved = False
+            continue
+        replaced = " (replaced the file that was there)" if existed else ""
+        if not args.json:
+            print(f"{what} written to {path}{replaced}", flush=True)
+        elif existed:
+            print(f"{PROG}: replaced {path} (--{flag})", file=sys.stderr, flush=True)
+    log = getattr(args, "log", None)
+    if log is not None and not _whole_log(log):
+        _error(f"--log {str(log)!r}: incomplete: IPOPT could not write all of its log "
+               "(is the disk full?)")
+        saved = False
+    return status if saved else EXIT_NOT_SAVED
+
+
+def _whole_log(path):
+    """Whether IPOPT's log ``path`` ends with its ``EXIT:`` line (IPOPT's writes to its
+    log fail silently: a full disk leaves it cut short or empty)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(max(0, os.fstat(f.fileno()).st_size - 4096))
+            lines = f.read().decode(errors="replace").rstrip("\n").splitlines()
+    except OSError:
+        return False
+    return bool(lines) and lines[-1].startswith("EXIT:")
 
 
 def _print_report(args, doc, text, out_name="results"):
@@ -849,6 +939,8 @@ def _error(message) -> int:
 
 def _dumps(doc):
     """:func:`ascent_opt.results.dumps`, the one JSON encoder (strict, non-finite as null)."""
+    from .results import dumps
+
     return dumps(doc)
 
 
@@ -863,11 +955,15 @@ def result_document(problem, result, source=None):
     (of every entry; ``"nondimensional"`` for a nondimensional problem's lengths and
     speeds) and ``definition`` (the whole problem as a nested dict).
     """
-    return _result_document(result, problem, source, series=False)
+    from .results import result_document as document
+
+    return document(result, problem, source, series=False)
 
 
 def _unit(doc, key):
     """The display unit of document entry ``key`` (``km`` for m, ``kPa`` for Pa)."""
+    from .models.signals import surface_unit
+
     unit = doc["units"].get(key, "")
     return surface_unit(key, unit if isinstance(unit, str) else "", display=True,
                         nondimensional=doc.get("nondimensional", False))[0]
@@ -878,6 +974,8 @@ def _shown(doc, key, fmt, value=None, with_unit=True):
     entry's unit) in display units: ``"186.103 km"``, ``"2.17 deg"`` (without ``with_unit``:
     the number alone). A nondimensional problem's lengths, speeds, times and masses are
     plain numbers (6 significant digits) followed by ``(nondimensional)``."""
+    from .models.signals import surface_unit, unit_text
+
     unit = doc["units"].get(key, "")
     shown, factor = surface_unit(key, unit if isinstance(unit, str) else "", display=True,
                                  nondimensional=doc.get("nondimensional", False))

@@ -12,7 +12,8 @@ the pitch-over speed, and the model's 1/V is regularized so it is finite anyway.
 
 A flight that does not end as planned (ground impact, no lift-off, stop altitude not
 reached, integrator failure, time that does not advance) is returned with
-``success = False`` and the reason in ``message``; see :func:`simulate`.
+``success = False`` and the reason in ``message``; see :func:`simulate`. Ctrl-C during an
+integration stops CVODES at once and raises KeyboardInterrupt (it is no failed flight).
 """
 
 import math
@@ -23,6 +24,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..interrupt import interruptible
 from ..models import dynamics
 from ..models.binding import (
     budget_start,
@@ -190,7 +192,8 @@ class Flight:
             t0, x0, dt = args
             fn = integ.grid if what == "grid" else integ.step
             try:
-                sol = fn(x0=x0 / scale, p=np.concatenate([[t0, dt], scale, p, w]))
+                with interruptible():  # Ctrl-C: KeyboardInterrupt, not a failed integration
+                    sol = fn(x0=x0 / scale, p=np.concatenate([[t0, dt], scale, p, w]))
             except RuntimeError as e:
                 raise SimulationError(
                     f"integrator failed in phase {name} at t = {t0:.1f} s: {_cvodes_flag(e)}"
