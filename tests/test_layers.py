@@ -10,7 +10,7 @@ PKG = Path(ascent_opt.__file__).parent
 LAYERS = [
     ("base", {"validation", "forking", "interrupt"}),
     ("models", {"models", "earth"}),
-    ("problem", {"problem", "vehicle", "pathlimits", "airframe", "schema"}),
+    ("problem", {"problem", "vehicle", "pathlimits", "airframe", "schema", "reachable"}),
     ("simulation", {"simulation"}),
     ("nlp", {"phases", "nlp"}),
     ("workflow", {"compare", "results", "plotting", "cli", "tvc", "loads", "stability",

@@ -144,7 +144,7 @@ def test_spawned_workers_end_with_their_study_too(tmp_path):
         from ascent_opt.study import study
         from sleepy_tasks import sleepy
         threading.Thread(target=threading.Event().wait, daemon=True).start()
-        study(load_problem("ascent200"), {"limits.max_dynamic_pressure": [1.0, 2.0]},
+        study(load_problem("ascent200"), {"limits.max_dynamic_pressure": [100.0, 200.0]},
               task=sleepy, workers=2)
     """)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), *sys.path])}

@@ -18,7 +18,7 @@ from ascent_opt.cli import main
 from ascent_opt.study import read_table, study
 
 Q = "limits.max_dynamic_pressure"
-VARY = {Q: [1.0, 2.0, 3.0]}
+VARY = {Q: [100.0, 200.0, 300.0]}  # Pa: above the 61 Pa of the start
 
 
 @pytest.fixture(scope="module")
@@ -54,10 +54,10 @@ def test_retry_failed_replaces_the_failed_rows(ascent200, tmp_path, monkeypatch)
     (the file had 5 rows for 3 cases, cases 0, 1, 2, 0, 2, when retries were appended)."""
     store = tmp_path / "store.csv"
     monkeypatch.setenv("STUDY_RUN", "first")
-    monkeypatch.setenv("STUDY_FAIL_AT", "2.0")
+    monkeypatch.setenv("STUDY_FAIL_AT", "200.0")
     study(ascent200, VARY, task=flaky, store=store)
     monkeypatch.setenv("STUDY_RUN", "retry")
-    monkeypatch.setenv("STUDY_FAIL_AT", "3.0")  # case 1 now succeeds; case 2 still kept
+    monkeypatch.setenv("STUDY_FAIL_AT", "300.0")  # case 1 now succeeds; case 2 still kept
     retried = study(ascent200, VARY, task=flaky, store=store, retry_failed=True)
     assert retried.summary()["ran"] == 1
     rows = read_table(store)
@@ -76,12 +76,13 @@ def test_a_store_with_two_rows_of_a_case_is_read_as_the_later(ascent200, tmp_pat
     lines = store.read_text().splitlines()
     header = lines[0].split(",")
     later = lines[2].split(",")
-    later[header.index("q")] = "2.5"  # the later row of case 1 tells itself apart
+    later[header.index("q")] = "250.0"  # the later row of case 1 tells itself apart
     store.write_text("\n".join([*lines, ",".join(later)]) + "\n")
     rows = read_table(store)
-    assert [r["case"] for r in rows] == [0, 1, 2] and [r["q"] for r in rows] == [1.0, 2.5, 3.0]
+    assert [r["case"] for r in rows] == [0, 1, 2]
+    assert [r["q"] for r in rows] == [100.0, 250.0, 300.0]
     again = study(ascent200, VARY, task=echo, store=store)
-    assert again.summary()["ran"] == 0 and again.rows[1]["q"] == 2.5
+    assert again.summary()["ran"] == 0 and again.rows[1]["q"] == 250.0
     assert len(store.read_text().splitlines()) == 4
 
 
@@ -118,7 +119,7 @@ def test_a_second_study_on_a_held_store_is_refused(ascent200, tmp_path, capsys, 
     finally:
         RELEASE.set()
         thread.join(60)
-    assert [r["q"] for r in first["result"].rows] == [1.0, 2.0, 3.0]
+    assert [r["q"] for r in first["result"].rows] == [100.0, 200.0, 300.0]
     assert not (tmp_path / "store.csv.lock").exists()
     assert study(ascent200, VARY, task=blocking, store=store).summary()["ran"] == 0
 
@@ -128,7 +129,7 @@ def test_a_reader_never_sees_part_of_a_row(ascent200, tmp_path, monkeypatch):
     replaces each of them (60 atomic rewrites): every read is whole rows of finished
     cases, never an error."""
     store = tmp_path / "store.csv"
-    vary = {Q: [float(q) for q in range(1, 61)]}
+    vary = {Q: [100.0 * q for q in range(1, 61)]}
     seen, errors = [], []
     stop = threading.Event()
 
@@ -178,7 +179,7 @@ def test_a_store_killed_mid_run_resumes_to_one_row_per_case(ascent200, tmp_path,
     import slow_tasks
 
     store = tmp_path / "store.csv"
-    vary = {Q: [float(q) for q in range(1, 41)]}
+    vary = {Q: [100.0 * q for q in range(1, 41)]}
     script = textwrap.dedent(f"""
         from ascent_opt import load_problem
         from ascent_opt.study import study
