@@ -20,8 +20,9 @@ def test_calm_air_reflies_the_nominal(name):
     assert again.phase_stages == nominal.phase_stages
     for key, rel in (("altitude", 1e-4), ("m", 1e-9)):
         assert again[key][-1] == pytest.approx(nominal[key][-1], rel=rel)
-    assert again["dynamic_pressure"].max() == pytest.approx(
-        nominal["dynamic_pressure"].max(), rel=1e-4)
+    q_again = np.interp(nominal.time, again.time, again["dynamic_pressure"])
+    assert q_again.max() == pytest.approx(nominal["dynamic_pressure"].max(), rel=1e-4)
+    assert again["dynamic_pressure"].max() >= nominal["dynamic_pressure"].max()  # denser
     assert again.time[-1] == pytest.approx(nominal.time[-1], rel=1e-12)
 
 
