@@ -55,6 +55,7 @@ store while it is written.
 
 import csv
 import dataclasses
+import glob
 import hashlib
 import io
 import itertools
@@ -888,6 +889,32 @@ def _write_table(path, rows, columns):
         raise
 
 
+def _remove_stale_temporaries(path):
+    """Remove the temporary files of :func:`_write_table` beside ``path`` left by a process
+    that no longer runs (a study killed by ``kill -9`` while rewriting its store): named
+    ``.NAME.PID.HEX.tmp``, each is removed only if process PID has ended."""
+    path = Path(path)
+    pattern = re.compile(rf"\.{re.escape(path.name)}\.(\d+)\.[0-9a-f]+\.tmp")
+    for tmp in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
+        m = pattern.fullmatch(tmp.name)
+        if m is not None and not _process_runs(int(m.group(1))):
+            tmp.unlink(missing_ok=True)
+
+
+def _process_runs(pid):
+    """Whether process ``pid`` exists (one of another user counts as running; on Windows,
+    where ``os.kill`` would end the process, every process counts as running)."""
+    if os.name == "nt":
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, OSError):
+        pass
+    return True
+
+
 #: Open lock files of the stores this process holds, closed in a forked child (a worker
 #: holds no store's lock, so it never outlives the study that took it).
 _HELD_LOCKS = set()
@@ -1000,6 +1027,7 @@ class _Store:
         self.lock = _StoreLock(self.path)
         self.lock.acquire()
         try:
+            _remove_stale_temporaries(self.path)
             self._read()
         except BaseException:
             self.close()

@@ -221,3 +221,20 @@ def test_a_store_that_is_not_utf8_text_is_one_clear_error(ascent200, tmp_path, c
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "store.csv' is not a UTF-8 text file" in err
     assert store.read_bytes() == b"case,study\n\xff\xfe,1\n"  # left as it was
+
+
+def test_a_temporary_file_left_by_a_killed_rewrite_is_removed(ascent200, tmp_path):
+    """A study killed by SIGKILL while rewriting its store leaves the temporary file of the
+    rewrite (``.store.csv.PID.HEX.tmp``) beside it; the next study on the store removes
+    those of processes that have ended and leaves those of running ones alone."""
+    store = tmp_path / "store.csv"
+    study(ascent200, VARY, task=echo, store=store)
+    ended = subprocess.Popen([sys.executable, "-c", "pass"])
+    ended.wait()
+    stale = tmp_path / f".store.csv.{ended.pid}.0123456789ab.tmp"
+    live = tmp_path / f".store.csv.{os.getpid()}.0123456789ab.tmp"
+    other = tmp_path / f".other.csv.{ended.pid}.0123456789ab.tmp"
+    for f in (stale, live, other):
+        f.write_text("case,q\n0,1.0\n")  # a rewrite cut off by the kill
+    assert study(ascent200, VARY, task=echo, store=store).summary()["ran"] == 0
+    assert sorted(os.listdir(tmp_path)) == sorted(["store.csv", live.name, other.name])
