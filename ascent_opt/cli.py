@@ -31,7 +31,8 @@ Exit status: 0 only on a verified result (a flight that ended as planned; a solv
 independent re-flight meets every path limit and target, see :mod:`ascent_opt.nlp.verify`),
 1 when it is not (a flight that hit the ground; a solve that is *inaccurate* or *failed*;
 for ``compare``: any candidate; for ``loads``: a vehicle the gimbal cannot fly through
-the winds, one with a stage flying in the air without airframe data (``not analysed``)
+the winds, one with a stage flying in the air without airframe data or with no gimbal
+range given (``not analysed``)
 or an optimum that is not verified; the JSON is still printed with
 ``"success": false``, the ``outcome`` and the reasons, and the table marks the column;
 a ``loads`` nominal flight that fails gives one line on stderr instead of a report),

@@ -179,14 +179,16 @@ class LoadsReport:
     @property
     def flyable(self):
         """Every case trimmable, the attitude loop stable, the budget's total within the
-        gimbal range, and every stage that flies in the air analysed (it has airframe
-        data: :attr:`unanalysed` is empty)."""
-        return self._not_flyable() is None and not self.unanalysed
+        gimbal range (one given: a finite :attr:`max_gimbal_angle`), and every stage that
+        flies in the air analysed (it has airframe data: :attr:`unanalysed` is empty)."""
+        return (self._not_flyable() is None and not self.unanalysed
+                and math.isfinite(self.max_gimbal_angle))
 
     @property
     def outcome(self):
         """``flyable``, ``not flyable`` (the analysed flight cannot be flown) or ``not
-        analysed`` (a stage flies in the air without airframe data)."""
+        analysed`` (a stage flies in the air without airframe data, or no gimbal range is
+        given to hold the budget against)."""
         if self.flyable:
             return "flyable"
         return "not flyable" if self._not_flyable() is not None else "not analysed"
@@ -228,8 +230,9 @@ class LoadsReport:
             return self._not_analysed()
         total = self.budget.total
         if not math.isfinite(self.max_gimbal_angle):
-            return (f"budget {total:.2f} deg (no gimbal range given: set the airframe's "
-                    f"gimbal_range){self._calm}")
+            return (f"NOT analysed: budget {total:.2f} deg, no gimbal range given to hold it "
+                    "against; set the airframe's gimbal_range (or limits.max_gimbal_angle)"
+                    f"{self._calm}")
         return (f"flyable: budget {total:.2f} deg within the {self.max_gimbal_angle:g} deg "
                 f"gimbal{self._calm}")
 

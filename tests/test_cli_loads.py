@@ -122,3 +122,24 @@ def test_loads_of_a_stage_flown_in_the_air_without_airframe_data(capsys, tmp_pat
     assert entry["min_altitude"] < 12e3 < entry["max_altitude"] < 64e3  # the jet stream
     assert (f"from {entry['min_altitude'] / 1e3:.1f} to {entry['max_altitude'] / 1e3:.1f} km"
             in doc["verdict"])
+
+
+def test_loads_without_a_gimbal_range_is_not_analysed(capsys, tmp_path):
+    """ascent200 with no gimbal_range (nor limits.max_gimbal_angle): its budget, the same
+    3.31 deg as with the 6 deg gimbal (the range does not enter it), is held against
+    nothing, so the vehicle is not called flyable: NOT analysed, exit 1 (it was flyable,
+    exit 0, with the verdict line saying no gimbal range was given)."""
+    from ascent_opt.problem import PROBLEMS_DIR
+
+    text = (PROBLEMS_DIR / "ascent200.toml").read_text()
+    assert "max_gimbal_angle" not in text and text.count("\ngimbal_range = 6.0") == 1
+    problem = tmp_path / "no_gimbal.toml"
+    problem.write_text(text.replace("\ngimbal_range = 6.0", "\n", 1))
+    status, out, err = run(capsys, "loads", str(problem), "--simulate", "--json")
+    doc = strict_json(out)
+    assert status == 1 and doc["success"] is False and doc["flyable"] is False
+    assert doc["outcome"] == "not analysed" and doc["max_gimbal_angle"] is None
+    assert doc["verdict"].startswith("NOT analysed: budget 3.31 deg, no gimbal range given")
+    assert doc["reasons"] == [doc["verdict"]] and doc["not_analysed"] == []
+    status, bundled, err = run(capsys, "loads", "ascent200", "--simulate", "--json")
+    assert status == 0 and strict_json(bundled)["budget"] == doc["budget"]
