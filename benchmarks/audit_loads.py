@@ -1,13 +1,14 @@
 """Loads verdicts against an independent check: ``ascent-opt loads PROBLEM [--simulate]
 --json`` on the bundled problems with airframe data and on variants of them (airframe data
 moved to another stage or removed from one, every gimbal range set just below and just
-above the reported budget), each verdict checked here:
+above the reported budget, limits.max_gimbal_angle just below it, no gimbal range at all),
+each verdict checked here:
 
 - "flyable" never while a stage without airframe data flies in the air: its q above 10 %
   of the flight's max q, found here on the nominal and every design-wind case flown again
   with output every 0.02 s (``fly_attitude_program``), not from the report's samples;
 - and no stage called NOT analysed that this dense check finds out of the air;
-- flyable only with the budget total within the gimbal (the smallest ``gimbal_range`` of
+- flyable only with a gimbal given and the budget total within it (the smallest ``gimbal_range`` of
   the stages with airframe data, and ``limits.max_gimbal_angle``, read here from the
   problem file), and a budget-only "NOT flyable" only with the total beyond it;
 - the exit status 0 exactly for flyable (and, solved, a verified optimum), else 1 (2 for
@@ -84,6 +85,19 @@ def with_gimbal(text, deg):
     text = re.sub(r"(?m)^gimbal_range\s*=\s*[0-9.eE+-]+", f"gimbal_range = {deg!r}", text)
     return re.sub(r"(?m)^max_gimbal_angle\s*=\s*[0-9.eE+-]+",
                   f"max_gimbal_angle = {max(deg, 90.0)!r}", text)
+
+
+def without_gimbal(text):
+    """The file with no gimbal_range nor limits.max_gimbal_angle: no gimbal to judge by."""
+    return re.sub(r"(?m)^(gimbal_range|max_gimbal_angle)\s*=.*$", "", text)
+
+
+def with_limit(text, deg):
+    """The file with limits.max_gimbal_angle = ``deg`` (the airframes' ranges kept)."""
+    line = f"max_gimbal_angle = {deg!r}\n"
+    if re.search(r"(?m)^\[limits\]", text):
+        return re.sub(r"(?m)^\[limits\].*\n", lambda m: m.group(0) + line, text, count=1)
+    return text.rstrip("\n") + "\n\n[limits]\n" + line
 
 
 def gimbal_of(text):
@@ -182,13 +196,15 @@ def judge(name, text, rc, doc, stderr, share):
     if not math.isclose(doc["max_gimbal_angle"], gimbal) and not (
             math.isinf(gimbal) and doc["max_gimbal_angle"] is None):
         bad.append(f"{name}: gimbal {doc['max_gimbal_angle']} in the report, {gimbal} in the file")
+    if flyable and not math.isfinite(gimbal):
+        bad.append(f"{name}: flyable with no gimbal range given")
     if flyable and not total <= gimbal:
         bad.append(f"{name}: flyable with budget {total} > gimbal {gimbal}")
     if outcome == "not flyable" and "budget" in doc["verdict"] and not total > gimbal:
         bad.append(f"{name}: NOT flyable by budget {total} <= gimbal {gimbal}")
     if (outcome == "flyable") != bool(flyable):
         bad.append(f"{name}: outcome {outcome!r} but flyable {flyable}")
-    if outcome == "not analysed" and not doc["not_analysed"]:
+    if outcome == "not analysed" and not doc["not_analysed"] and math.isfinite(gimbal):
         bad.append(f"{name}: NOT analysed naming no stage")
     want_rc = 0 if flyable and verified else 1
     if rc != want_rc:
@@ -211,12 +227,16 @@ def variants(problem_name, budget):
     if budget is not None:
         for f, tag in ((0.999, "gimbal -0.1 %"), (1.001, "gimbal +0.1 %")):
             out.append((tag, with_gimbal(text, round(budget * f, 6))))
+        if budget < 90:
+            out.append(("limit -0.1 %", with_limit(text, round(budget * 0.999, 6))))
+    out.append(("no gimbal range", without_gimbal(text)))
     return out
 
 
 def gimbal_free(text):
-    """The text without its gimbal lines: variants that differ only there fly alike."""
-    return re.sub(r"(?m)^(gimbal_range|max_gimbal_angle)\s*=.*$", "", text)
+    """The text without its gimbal lines: variants that differ only there fly alike (a
+    max_gimbal_angle, a path limit of the solve, keeps its own flights)."""
+    return re.sub(r"(?m)^gimbal_range\s*=.*$", "", text)
 
 
 def main():
