@@ -1,6 +1,7 @@
 """Design wind profiles (models.winds): shape, shear, gust, rows for the atmosphere, TOML cases."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -168,6 +169,9 @@ file = "profile.csv"
     assert b == DesignWind(peak_altitude=11000)
     assert c == MeasuredWind("inline", ((0.0, 1.0, 2.0), (1000.0, 3.0, 4.0)))
     assert d == MeasuredWind("measured", ((0, 1.5, 0), (5000, 20, -3), (12000, 40.25, -6)))
+    profile = tmp_path / "profile.csv"  # as a spreadsheet saves it: a byte-order mark first
+    profile.write_bytes(b"\xef\xbb\xbf" + profile.read_bytes())
+    assert load_wind_cases(toml)[3] == d
     assert Atmosphere(wind=d.rows(0.0)).wind == d.table
 
 
@@ -185,13 +189,23 @@ file = "profile.csv"
      r"p.csv has columns"),
     ('[[case]]\nkind = "table"\nfile = "p.csv"\n',
      {"p.csv": "altitude_m,east_m_s,north_m_s\n0,1,2\n10,x,2\n"}, r"line 3 east_m_s = 'x'"),
+    ('[[case]]\nkind = "table"\nfile = "p.csv"\n',  # a traceback (UnicodeDecodeError)
+     {"p.csv": b"altitude_m,east_m_s,north_m_s\n0,\xff,2\n"},
+     r"p.csv is not UTF-8 text \(byte 0xff at offset 32\)"),
+    ('[[case]]\nkind = "table"\nfile = "p.csv"\n',  # a traceback (csv.Error)
+     {"p.csv": "altitude_m,east_m_s,north_m_s\n0,1," + "9" * 200_000 + "\n"},
+     r"p.csv is not a CSV table \(field larger than field limit"),
+    pytest.param('[[case]]\nkind = "table"\nfile = "/dev/zero"\n', {},  # "does not exist"
+                 r"file = '/dev/zero' is not a regular file", marks=pytest.mark.skipif(
+                     not os.path.exists("/dev/zero"), reason="needs /dev/zero")),
     ('wind = 3\n', {}, r"unknown key 'wind'"),
     ('', {}, r"no \[\[case\]\]"),
     ('[[case]\n', {}, r"not valid TOML"),
 ])
 def test_load_wind_cases_errors_name_file_case_and_field(tmp_path, body, files, match):
     for name, content in files.items():
-        (tmp_path / name).write_text(content)
+        f = tmp_path / name
+        f.write_bytes(content) if isinstance(content, bytes) else f.write_text(content)
     toml = tmp_path / "cases.toml"
     toml.write_text(body)
     with pytest.raises(ProblemError, match=match) as info:

@@ -23,6 +23,7 @@ References
 """
 
 import csv
+import io
 import math
 import os
 from dataclasses import dataclass, fields, replace
@@ -299,25 +300,45 @@ def design_cases(**design_fields) -> tuple["DesignWind", ...]:
 
 
 def _csv_table(file, where):
+    """The rows of a wind profile CSV file; ProblemError naming the file for one that is
+    missing, not a regular file, unreadable, not UTF-8 text or not a CSV table."""
     columns = ("altitude_m", "east_m_s", "north_m_s")
     if file.is_dir():
         raise ProblemError(f"{where}: file = {show(str(file))} is a directory, not a CSV file")
-    if not file.is_file():
+    if not file.exists():
         raise ProblemError(f"{where}: file = {show(str(file))} does not exist")
-    with open(file, newline="") as stream:
-        reader = csv.DictReader(stream)
-        header = [c.strip() for c in reader.fieldnames or []]
-        if sorted(header) != sorted(columns):
-            raise ProblemError(f"{where}: {file.name} has columns {show(header)}; the header "
-                               f"row must name {', '.join(columns)}")
-        reader.fieldnames = header
-        rows = []
-        for row in reader:
-            line = f"{where}: {file.name} line {reader.line_num}"
-            if None in row:  # cells beyond the header's three
-                raise ProblemError(f"{line}: {3 + len(row[None])} cells under a header of 3")
-            rows.append(tuple(_number(f"{line} {c}", row[c]) for c in columns))
-        return tuple(rows)
+    if not file.is_file():
+        raise ProblemError(f"{where}: file = {show(str(file))} is not a regular file (a "
+                           "device or FIFO); give a CSV file")
+    try:
+        text = file.read_bytes().decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ProblemError(f"{where}: {file.name} is not UTF-8 text (byte "
+                           f"0x{e.object[e.start]:02x} at offset {e.start}); give a CSV "
+                           "file") from None
+    except OSError as e:
+        raise ProblemError(f"{where}: file = {show(str(file))} cannot be read "
+                           f"({e.strerror})") from None
+    try:
+        return _csv_rows(csv.DictReader(io.StringIO(text, newline="")), columns, file, where)
+    except csv.Error as e:
+        raise ProblemError(f"{where}: {file.name} is not a CSV table ({e})") from None
+
+
+def _csv_rows(reader, columns, file, where):
+    """The ``columns`` of every row of ``reader`` (a DictReader of ``file``), as numbers."""
+    header = [c.strip() for c in reader.fieldnames or []]
+    if sorted(header) != sorted(columns):
+        raise ProblemError(f"{where}: {file.name} has columns {show(header)}; the header "
+                           f"row must name {', '.join(columns)}")
+    reader.fieldnames = header
+    rows = []
+    for row in reader:
+        line = f"{where}: {file.name} line {reader.line_num}"
+        if None in row:  # cells beyond the header's three
+            raise ProblemError(f"{line}: {3 + len(row[None])} cells under a header of 3")
+        rows.append(tuple(_number(f"{line} {c}", row[c]) for c in columns))
+    return tuple(rows)
 
 
 def _number(field, cell):
