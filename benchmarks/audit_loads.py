@@ -193,9 +193,9 @@ def judge(name, text, rc, doc, stderr, share):
                    "out of the air here")
     if air - listed:
         bad.append(f"{name}: stage(s) {sorted(air - listed)} in the air not listed")
-    if not math.isclose(doc["max_gimbal_angle"], gimbal) and not (
-            math.isinf(gimbal) and doc["max_gimbal_angle"] is None):
-        bad.append(f"{name}: gimbal {doc['max_gimbal_angle']} in the report, {gimbal} in the file")
+    reported = math.inf if doc["max_gimbal_angle"] is None else doc["max_gimbal_angle"]
+    if not (reported == gimbal or math.isclose(reported, gimbal)):
+        bad.append(f"{name}: gimbal {reported} in the report, {gimbal} in the file")
     if flyable and not math.isfinite(gimbal):
         bad.append(f"{name}: flyable with no gimbal range given")
     if flyable and not total <= gimbal:
