@@ -369,6 +369,11 @@ def design_cases(vary, design="grid", n=None, seed=0):
         if seed != 0:
             raise ProblemError(f"seed = {show(seed)}: a grid draws nothing; leave seed out")
         grids = [_values(p, vary[p]) for p in paths]
+        size = math.prod(len(g) for g in grids)
+        if size > MAX_CASES:
+            raise ProblemError(f"vary: a grid of {' x '.join(str(len(g)) for g in grids)} = "
+                               f"{size:,} cases; at most {MAX_CASES:,} cases in one study: "
+                               "vary fewer inputs or fewer values")
         return [dict(zip(paths, combo, strict=True)) for combo in itertools.product(*grids)]
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ProblemError(f"n = {show(n)}: design {design!r} needs the number of cases, a "

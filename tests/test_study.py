@@ -14,6 +14,7 @@ from statistics import NormalDist
 import numpy as np
 import pytest
 
+import ascent_opt.study as study_module
 from ascent_opt import HermiteSimpson, ProblemError, load_problem
 from ascent_opt.cli import main
 from ascent_opt.study import (
@@ -139,6 +140,21 @@ def test_grid_is_the_cartesian_product_in_order():
         design_cases({"a": [1]}, "grid", n=3)
     with pytest.raises(ProblemError, match="needs a list"):
         design_cases({"a": Uniform(0, 1)}, "grid")
+
+
+def test_a_grid_beyond_max_cases_is_refused_before_it_is_built(monkeypatch):
+    """A grid's size is the product of its value counts: 10 x 10 = 100 cases is within a
+    limit of 100, 11 x 10 beyond it. A grid of 100^4 = 10^8 cases was built case by case
+    (dict after dict, until memory ran out) instead of being refused as n = 10^8 is."""
+    monkeypatch.setattr(study_module, "MAX_CASES", 100)
+    assert len(design_cases({"a": list(range(10)), "b": list(range(10))})) == 100
+    with pytest.raises(ProblemError, match=r"vary: a grid of 11 x 10 = 110 cases; at most 100 "):
+        design_cases({"a": list(range(11)), "b": list(range(10))})
+    monkeypatch.undo()
+    values = [float(v) for v in range(100)]
+    with pytest.raises(ProblemError, match=r"100 x 100 x 100 x 100 = 100,000,000 cases; at "
+                                           r"most 1,000,000"):
+        design_cases({p: values for p in "abcd"})
 
 
 def test_lhs_hits_every_stratum_once_and_is_deterministic():
