@@ -1,4 +1,4 @@
-"""Bad input on the command line: about 80 wrong invocations and mutated problem, wind,
+"""Bad input on the command line: about 120 wrong invocations and mutated problem, wind,
 study and store files, each run as ``python -m ascent_opt ...`` and sorted by what it
 printed:
 
@@ -124,6 +124,21 @@ def invocations(tmp):
     (winds / "dir.toml").write_text(f'[[case]]\nkind = "table"\nname = "d"\nfile = "{winds}"\n')
     (winds / "rows.toml").write_text('[[case]]\nkind = "table"\nname = "r"\n'
                                      'rows = [[0.0, 1.0], [1000.0, nan, 0.0]]\n')
+    (winds / "profile.csv").write_bytes(b"altitude_m,east_m_s,north_m_s\n0,\xff,1\n")
+    (winds / "latin1.toml").write_text('[[case]]\nkind = "table"\nname = "l"\n'
+                                       'file = "profile.csv"\n')
+    (winds / "wide.csv").write_text("altitude_m,east_m_s,north_m_s\n0,1," + "9" * 200_000 + "\n")
+    (winds / "wide.toml").write_text('[[case]]\nkind = "table"\nname = "w"\nfile = "wide.csv"\n')
+    fifo = tmp / "fifo.toml"
+    os.mkfifo(fifo)
+    loop = tmp / "loop.toml"
+    loop.symlink_to(loop)
+    values = ", ".join(repr(150.0 + k) for k in range(100))
+    huge = tmp / "huge.toml"
+    huge.write_text('problem = "ascent200"\ntask = "simulate"\n[vary]\n' + "".join(
+        f'"{p}" = [{values}]\n' for p in ("guidance.pitchover_speed", "guidance.pitchover_angle",
+                                          "vehicle.stages[0].dry_mass",
+                                          "vehicle.stages[0].isp_vac")))
     study = tmp / "study.toml"
     study.write_text('problem = "ascent200"\ntask = "simulate"\n[vary]\n'
                      '"guidance.pitchover_speed" = [150.0, 160.0]\n')
@@ -188,6 +203,14 @@ def invocations(tmp):
                                       str(winds / "dir.toml")], "winds"),
         ("wind rows ragged, NaN", ["loads", "ascent200", "--simulate", "--winds",
                                    str(winds / "rows.toml")], "rows"),
+        ("wind profile not UTF-8", ["loads", "ascent200", "--simulate", "--winds",
+                                    str(winds / "latin1.toml")], "profile.csv"),
+        ("wind profile field of 200 kB", ["loads", "ascent200", "--simulate", "--winds",
+                                          str(winds / "wide.toml")], "wide.csv"),
+        ("FIFO as problem", ["simulate", str(fifo)], "fifo.toml"),
+        ("symlink loop as problem", ["simulate", str(loop)], "loop.toml"),
+        ("grid of 10^8 cases", ["sweep", str(huge)], "grid"),
+        ("--out under /proc", ["simulate", "ascent200", "--out", "/proc/x.json"], "x.json"),
         ("loads without airframe", ["loads", "vacuum_linear_tangent", "--simulate"],
          "airframe"),
         ("non-UTF-8 store", ["sweep", str(study), "--out", str(nonutf)], "nonutf.csv"),
