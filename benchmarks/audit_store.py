@@ -31,7 +31,7 @@ except ImportError:  # the orphan count is then left out
 #: ascent200 flown open loop (task = "simulate", about 0.02 s a case): a pitch-over at
 #: 55 m/s or faster reaches burn-out, slower ones dive into the ground (failed cases).
 SPEEDS_OK = [round(60.0 + 0.5 * k, 1) for k in range(240)]          # 240 cases, all succeed
-SPEEDS_MIXED = [round(20.0 + 0.5 * k, 1) for k in range(120)]       # 70 fail (below 55 m/s)
+SPEEDS_MIXED = [round(20.0 + 0.5 * k, 1) for k in range(120)]       # 69 fail (slower than 55 m/s)
 
 
 def study_text(speeds):
@@ -143,6 +143,7 @@ def trial_kill(tmp, k, rng, span, retry=False):
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     orphans = survivors(proc)
+    temporaries = len([f for f in leftovers(folder, store) if f.endswith(".tmp")])
     _, rows, cut = raw_rows(store)
     stored = len(set(cases_of(store)))
     resumed = subprocess.run(sweep_command(study, store, 2, *extra), capture_output=True,
@@ -152,6 +153,7 @@ def trial_kill(tmp, k, rng, span, retry=False):
     ran = ran_count(resumed.stdout)
     return {"delay": delay, "finished": finished, "stored": stored, "cut": cut,
             "rc": resumed.returncode, "lost": lost, "dup": dup, "orphans": orphans,
+            "tmp_after_kill": temporaries,
             "rerun_stored": (ran - expect_ran) if expect_ran is not None and ran is not None
             else 0, "left": leftovers(folder, store),
             "traceback": "Traceback" in resumed.stderr}
@@ -194,7 +196,7 @@ def edit_success(store, rng, count):
 
 
 def trial_retry(tmp, k, rng):
-    """--retry-failed on a store with 70 failed cases (pitch-over too slow) and a few
+    """--retry-failed on a store with 69 failed cases (pitch-over too slow) and a few
     succeeded ones edited to failed: rows per case after the retry."""
     folder = tmp / f"retry{k}"
     folder.mkdir()
@@ -292,10 +294,11 @@ def main():
             [[k, f"{r['delay']:.2f}", r["finished"], r["stored"], r["cut"], r["rc"],
               r["lost"], r["dup"], r["rerun_stored"], r["orphans"], ",".join(r["left"]) or "-",
               r["traceback"]] for k, r in enumerate(kills)])
-        kills_r = [trial_kill(tmp, k, rng, 1.5, retry=True) for k in range(args.trials // 2)]
+        kills_r = [trial_kill(tmp, k, rng, 1.5, retry=True) for k in range(args.trials)]
         table("1b. kill -9 of --retry-failed (rewriting), then resumed", [
-            "trial", "delay_s", "rc", "lost", "dup", "orphans", "left", "tb"],
+            "trial", "delay_s", "rc", "lost", "dup", "orphans", "tmp_after_kill", "left", "tb"],
             [[k, f"{r['delay']:.2f}", r["rc"], r["lost"], r["dup"], r["orphans"],
+              r["tmp_after_kill"],
               ",".join(r["left"]) or "-", r["traceback"]] for k, r in enumerate(kills_r)])
 
         twos = [trial_two(tmp, k, rng) for k in range(args.trials)]
@@ -325,7 +328,9 @@ def main():
     print(f"  kill -9 trials {len(every)}: rows lost {sum(r['lost'] for r in every)}, "
           f"duplicated {sum(r['dup'] for r in every)}, stored cases run again "
           f"{sum(r['rerun_stored'] for r in kills)}, workers outliving the sweep "
-          f"{sum(r['orphans'] for r in every)}, tracebacks "
+          f"{sum(r['orphans'] for r in every)}, temporary files left by the kill "
+          f"{sum(r['tmp_after_kill'] for r in every)} (after the resume "
+          f"{sum(any(f.endswith('.tmp') for f in r['left']) for r in every)}), tracebacks "
           f"{sum(r['traceback'] for r in every)}")
     print(f"  two-sweep trials {len(twos)}: both exit 0 {sum(r['both0'] for r in twos)}, "
           f"one refused {sum(r['one_refused'] for r in twos)} (clear one-line error "
