@@ -78,6 +78,9 @@ def assert_no_false_success(sol):
         worst = reflown_misses(sol)
         assert all(m <= 1.0 + 1e-9 for m in worst.values()), worst
         assert sol.resim_max_path_violation <= sol.problem.verification.path_limit
+        veh = sol.problem.vehicle
+        assert all(d <= 1e-6 * veh.mass_at_ignition(ph.stage)
+                   for d, ph in zip(mass_deficits(sol), sol.plan, strict=True))
     if sol.outcome == "inaccurate":
         assert sol.converged and sol.verdict.reasons
     if sol.outcome == "failed":
@@ -290,3 +293,49 @@ def test_an_unmet_mesh_tolerance_is_no_verified_answer():
     assert max(sol.mesh_errors) == pytest.approx(min(errors), rel=1e-12)
     met = solve(load_problem("goddard_cops"), HermiteSimpson(10), mesh_tolerance=1e-6)
     assert met.success and max(met.mesh_errors) <= 1e-6
+
+
+def mass_deficits(sol):
+    """Per phase of the re-flight, how far (kg) its mass falls below the burn-out mass of
+    the phase's stage (dry mass, stages above, payload, fairing), written out from the
+    vehicle's numbers: positive where it burns propellant that is not there."""
+    veh, tr = sol.problem.vehicle, sol.resimulation
+    out = []
+    for i, ph in enumerate(sol.plan):
+        k = ph.stage
+        carried = sum(s.dry_mass + s.propellant_mass for s in veh.stages[k + 1:])
+        fairing = veh.fairing_mass if k <= veh.fairing_stage else 0.0
+        floor = veh.stages[k].dry_mass + carried + veh.payload_mass + fairing
+        out.append(floor - float(np.min(tr["m"][tr.phase == i])))
+    return out
+
+
+def test_a_reflight_burning_propellant_it_has_not_is_inaccurate():
+    """ascent200 on Hermite-Simpson with free midpoint controls, 20 intervals, one mesh:
+    every target and limit is met, but the re-flown stage ends 13.3 kg (measured) below
+    its 12 t dry mass: a miss, whatever the other checks say."""
+    sol = solve(load_problem("ascent200"), HermiteSimpson(20, midpoint_controls=True),
+                refine=False)
+    assert sol.converged
+    deficit = mass_deficits(sol)[0]
+    assert deficit == pytest.approx(13.3, abs=0.5)
+    assert sol.problem.vehicle.stages[0].dry_mass - sol.resimulation["m"][-1] == \
+        pytest.approx(deficit, abs=1e-6)
+    check = {c.name: c for c in sol.verdict.checks}["propellant"]
+    assert not check.ok and check.unit == "kg"
+    assert check.miss == pytest.approx(deficit, rel=1e-9)
+    assert sol.outcome == "inaccurate" and not sol.success
+    assert any("13.3 kg below the burn-out mass of stage1" in r for r in sol.verdict.reasons)
+
+
+@pytest.mark.parametrize("name", ["ascent200", "two_stage", "delta3"])
+def test_verified_bundled_solves_keep_their_propellant(name):
+    """Each stage's re-flown mass stays above its burn-out mass (within 1e-6 of its mass
+    at ignition, the stated floor) and the propellant check says so."""
+    sol = solve(load_problem(name))
+    assert sol.success
+    veh = sol.problem.vehicle
+    floors = [1e-6 * veh.mass_at_ignition(ph.stage) for ph in sol.plan]
+    assert all(d <= f for d, f in zip(mass_deficits(sol), floors, strict=True))
+    check = {c.name: c for c in sol.verdict.checks}["propellant"]
+    assert check.ok

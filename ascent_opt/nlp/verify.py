@@ -4,7 +4,8 @@ A solution is
 
 * ``verified``: IPOPT converged and the CVODES re-flight of its controls, from the
   initial state, meets every path limit between nodes, every target and the objective
-  within the problem's :class:`~ascent_opt.problem.Verification` tolerances;
+  within the problem's :class:`~ascent_opt.problem.Verification` tolerances, and no stage
+  burns propellant it does not have (its mass stays above its burn-out mass);
 * ``inaccurate``: IPOPT converged on the mesh, but the re-flight misses; each miss is
   named (``"re-flown q exceeds max_dynamic_pressure by 12.8 % at t = 81.0 s"``);
 * ``failed``: IPOPT did not converge (its status and the most violated constraints);
@@ -91,6 +92,7 @@ def verify(solution, flight) -> Verdict:
     checks += objective_checks(solution, flight, tol.target)
     checks += user_target_checks(solution, flight, tol.target)
     checks += ground_checks(problem, flight, tol.target)
+    checks += propellant_checks(solution, flight)
     if not getattr(flight, "success", True):
         checks.append(Check("re-flight", 1.0, 0.0, "", False,
                             f"the re-flight ended early: {flight.message}"))
@@ -237,6 +239,51 @@ def ground_checks(problem, flight, rel):
     return [Check("ground", max(floor - float(h[k]), 0.0), 0.0, "m", ok,
                   f"the re-flight is below the ground by {_length(-float(h[k]))} at t = "
                   f"{flight.time[k]:.1f} s")] if not ok else []
+
+
+#: A phase's mass may fall below its floor by this fraction of the stage's mass at ignition
+#: (the NLP's bound tolerance, CVODES rounding) and still hold; any more is propellant
+#: that is not there.
+MASS_FLOOR = 1e-6
+
+
+def propellant_checks(solution, flight):
+    """No stage burns propellant it does not have: in each phase, the re-flown mass and
+    the collocated one stay above the burn-out mass of the phase's stage (its dry mass and
+    everything it carries: the stages above, payload, fairing), within MASS_FLOOR of the
+    stage's mass at ignition. One check: the largest deficit relative to its allowance,
+    in kg, with where and when."""
+    veh = solution.problem.vehicle
+    worst = None
+    for i, (ph, res) in enumerate(zip(solution.plan, solution.phases, strict=True)):
+        stage = veh.stages[ph.stage]
+        floor = veh.mass_at_ignition(ph.stage) - stage.propellant_mass
+        allowed = MASS_FLOOR * veh.mass_at_ignition(ph.stage)
+        mask = np.asarray(flight.phase) == i
+        for source, t, m in (("re-flown", np.asarray(flight.time)[mask],
+                              np.asarray(flight["m"])[mask]),
+                             ("collocated", np.asarray(res.time),
+                              np.asarray(res.states["m"]))):
+            if m.size == 0:
+                continue
+            k = int(np.argmin(m))
+            deficit = float(floor - m[k])
+            found = (deficit / allowed, deficit, allowed, source, float(t[k]), float(m[k]),
+                     floor, stage.name)
+            if worst is None or found[0] > worst[0]:
+                worst = found
+    if worst is None:
+        return []
+    _, deficit, allowed, source, t, m, floor, name = worst
+    ok = deficit <= allowed
+    if not ok:
+        text = (f"the {source} mass falls {deficit:.3g} kg below the burn-out mass of "
+                f"{name} ({floor:.6g} kg) at t = {t:.1f} s: it burns propellant the stage "
+                f"does not have ({allowed:.2g} kg allowed)")
+    else:
+        text = (f"the mass stays above each stage's burn-out mass: closest {-deficit:+.3g} kg "
+                f"({source}, {name}, t = {t:.1f} s; {allowed:.2g} kg below allowed)")
+    return [Check("propellant", max(deficit, 0.0), allowed, "kg", ok, text)]
 
 
 def _final_state(problem, flight):
