@@ -354,9 +354,11 @@ def _cmd_solve(args) -> int:
                 refine=not args.no_refine)
     doc = result_document(problem, sol, source)
     if args.sensitivities:
-        from .sensitivity import sensitivities
+        from .sensitivity import sensitivities, sensitivity_errors
 
         doc["sensitivities"] = sensitivities(sol) if sol.converged else None
+        doc["sensitivity_errors"] = (sensitivity_errors(sol, doc["sensitivities"])
+                                     if sol.converged else None)
     unwritten = not _write_out(args.out, doc, sol if sol.resimulation is not None else None,
                                problem, source)
     if unwritten:  # a failed solve has no flown trajectory: reported, no table written
@@ -390,6 +392,9 @@ def format_solution(doc):
     ]
     if doc["refinement"]:
         lines.append(f"  {doc['refinement']}")
+    estimate = next((c for c in doc["checks"] if c["name"] == "objective discretization"), None)
+    if estimate is not None and estimate["ok"]:
+        lines.append(f"  discretization: {estimate['text']}")
     if doc["outcome"] == "failed":
         lines += ["", "most violated constraints:"] + [f"  {d}" for d in doc["diagnosis"]]
         return "\n".join(lines)
@@ -430,9 +435,13 @@ def format_solution(doc):
     ]
     rates = doc.get("sensitivities") or {}
     if rates:
+        errors = doc.get("sensitivity_errors") or {}
         lines += ["", f"sensitivities (d {doc['objective_name'].split()[-1]} / d input, per SI "
-                  "unit of the input)"]
-        lines += [f"  {name:<36} {value:+.4g}" for name, value in rates.items()]
+                  "unit of the input; error: discretization error estimate, the change on a "
+                  "mesh twice as fine)",
+                  f"  {'input':<36} {'d/d input':>11} {'error':>9}"]
+        lines += [f"  {name:<36} {value:+11.4g} {errors.get(name, math.nan):9.2g}"
+                  for name, value in rates.items()]
     prices = doc.get("shadow_prices") or {}
     if prices:
         units = doc["units"].get("shadow_prices", {})

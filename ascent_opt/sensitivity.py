@@ -5,7 +5,10 @@ problem's inputs, named by their problem-file paths (``vehicle.stages[0].isp_vac
 
 What a designer asks first: kg of final mass per second of Isp, per kg of dry mass, per
 kPa of q_max. The derivatives are first order at the optimum (the active set held); they
-are checked against central differences of re-solves in the tests.
+are checked against central differences of re-solves in the tests. They are exact for the
+NLP solved, whose mesh they inherit: :func:`sensitivity_errors` estimates each one's
+discretization error as its change on the mesh twice as fine that the verdict solved
+(``Solution.finer``).
 """
 
 import math
@@ -68,3 +71,16 @@ def sensitivities(solution, inputs: list[str] | None = None,
         except SensitivityError:
             out[path] = math.nan
     return out
+
+
+def sensitivity_errors(solution, rates, relative_step: float = 1e-6) -> dict[str, float]:
+    """``{path: discretization error estimate}`` of the sensitivities ``rates`` (as
+    :func:`sensitivities` gives them, same unit): ``|rate on the finer mesh - rate|``,
+    the finer mesh the one on which the verdict estimated the objective's discretization
+    error (``solution.finer``: every interval split in two). NaN where there is no finer
+    solve (a solve not verified far enough to make one) or no rate."""
+    finer = getattr(solution, "finer", None)
+    if finer is None or not finer.converged:
+        return dict.fromkeys(rates, math.nan)
+    fine = sensitivities(finer, list(rates), relative_step)
+    return {path: abs(fine[path] - rate) for path, rate in rates.items()}

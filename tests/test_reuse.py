@@ -50,10 +50,12 @@ def test_reused_solves_equal_rebuilt_ones(ascent200):
         # at IPOPT's default tol (1e-8) two solves of one NLP from other starts agree to
         # ~1e-7 in the objective (benchmarks/bench_reuse.py): compare both at 1e-10
         assert_same(solve(case, MESH, ipopt=TIGHT), solve(case, MESH, reuse=cache))
-    # the first mesh and the refined one, each built once; C_D folded into the area
-    # the first case is solved on the given mesh and its refinement, the others start on
-    # the refined mesh (same_mesh) and verify there: one reused solve each
-    assert cache.builds == 2 and len(cache.entries) == 2 and cache.hits == len(cases) - 1
+    # the first mesh, the refined one and the refined one's finer mesh (the discretization
+    # estimate), each built once; C_D folded into the area. The first case is solved on
+    # the given mesh and its refinement, the others start on the refined mesh (same_mesh)
+    # and verify there: two reused solves each (the case and its finer mesh)
+    assert cache.builds == 3 and len(cache.entries) == 3
+    assert cache.hits == 2 * (len(cases) - 1)
 
 
 def test_two_stage_q_max_is_a_parameter():
@@ -69,19 +71,19 @@ def test_two_stage_q_max_is_a_parameter():
 
 
 def test_other_structures_get_their_own_entry(ascent200):
-    cache = SolverCache()
-    solve(ascent200, MESH, reuse=cache, refine=False)
+    cache = SolverCache()  # the NLPs alone (not re-flown, so no finer solve either)
+    solve(ascent200, MESH, reuse=cache, resimulate=False)
     assert cache.builds == 1
-    solve(ascent200, HermiteSimpson(30), reuse=cache, refine=False)  # another mesh
+    solve(ascent200, HermiteSimpson(30), reuse=cache, resimulate=False)  # another mesh
     assert cache.builds == 2
     two = load_problem("two_stage")  # another stage count
-    solve(two, MESH, reuse=cache, refine=False)
+    solve(two, MESH, reuse=cache, resimulate=False)
     assert cache.builds == 3 and len(cache.entries) == 3
     heavier = with_stage(ascent200, dry_mass=ascent200.vehicle.stages[0].dry_mass + 100.0)
     assert structure(heavier) != structure(ascent200)  # masses are no parameters
     thrust = with_stage(ascent200, thrust_vac=2.0e6)
     assert structure(thrust) == structure(ascent200)
-    solve(thrust, MESH, reuse=cache, refine=False)
+    solve(thrust, MESH, reuse=cache, resimulate=False)
     assert cache.builds == 3 and cache.hits == 1
 
 
@@ -108,7 +110,7 @@ def test_warm_start_saves_iterations(ascent200):
     for name, cache in (("guess", SolverCache(warm_start="guess")),
                         ("nearest", SolverCache())):
         counts[name] = sum(solve(c, MESH, reuse=cache).iterations for c in cases[1:])
-        assert cache.builds == 2
+        assert cache.builds == 3  # the given mesh, its refinement and that one's finer mesh
     assert counts["nearest"] < 0.7 * counts["guess"], counts
 
 
@@ -174,9 +176,10 @@ def test_a_constant_drag_coefficient_is_a_parameter_even_with_trim(ascent200):
     cases = dispersed(limited, [(1.0, 1.0, 1.0), (1.0, 1.0, 1.08), (1.0, 1.0, 0.93)])
     cache = SolverCache(same_mesh=False)
     got = [solve(c, MESH, reuse=cache) for c in cases]
-    # one build per mesh (the given one and its refinement), every other solve shared
-    assert all(g.success for g in got) and len(cache.entries) == cache.builds == 2
-    assert cache.hits == 2 * len(cases) - 2
+    # one build per mesh (the given one, its refinement and that one's finer mesh of the
+    # discretization estimate), every other solve shared
+    assert all(g.success for g in got) and len(cache.entries) == cache.builds == 3
+    assert cache.hits == 3 * len(cases) - 3
     assert_same(solve(cases[2], MESH, ipopt=TIGHT), got[2])
 
 
@@ -190,7 +193,7 @@ def test_a_shared_solve_is_planned_for_its_own_numbers():
     cache = SolverCache()
     solve(base, refine=False, reuse=cache)
     shared = solve(case, refine=False, reuse=cache)
-    assert cache.hits == 1 and shared.converged
+    assert cache.hits == 2 and shared.converged  # the case and its finer mesh
     own = [p.duration for p in plan_phases(case, shared.steering)]
     assert [p.duration for p in shared.plan] == own
     assert own[0] != plan_phases(base, shared.steering)[0].duration

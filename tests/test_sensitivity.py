@@ -116,3 +116,47 @@ def replace_raw(solution, **changes):
 
     raw = {k: v for k, v in {**solution.raw, **changes}.items() if v is not None}
     return dataclasses.replace(solution, raw=raw)
+
+
+def test_each_sensitivity_comes_with_its_discretization_error_estimate(capsys):
+    """ascent200 on its default mesh (HermiteSimpson(100)): d/d thrust and d/d q_max are
+    exact for that NLP but 1.5 % and 1.1 % (measured) from their values on HermiteSimpson
+    (300); the estimate, their change on the mesh twice as fine the verdict solved, is
+    within a factor 3 of that; the CLI reports it in its table and its JSON."""
+    import json
+
+    from ascent_opt.cli import main
+    from ascent_opt.sensitivity import sensitivity_errors
+
+    problem = load_problem("ascent200")
+    paths = ["vehicle.stages[0].thrust_vac", "limits.max_dynamic_pressure"]
+    sol = solve(problem)
+    assert sol.success and sol.method == (HermiteSimpson(100),)
+    rates = sensitivities(sol, paths)
+    errors = sensitivity_errors(sol, rates)
+    fine = solve(problem, HermiteSimpson(300), resimulate=False)  # the reference
+    converged = sensitivities(fine, paths)
+    for path in paths:
+        actual = abs(rates[path] - converged[path])
+        assert actual > 5e-3 * abs(converged[path])
+        assert actual / 3 < errors[path] < 3 * actual, path
+    assert main(["solve", "ascent200", "--sensitivities", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    for path in paths:
+        assert doc["sensitivity_errors"][path] == pytest.approx(errors[path], rel=1e-6)
+    assert main(["solve", "ascent200", "--sensitivities"]) == 0
+    out = capsys.readouterr().out
+    assert "error: discretization error estimate" in out
+    row = next(line for line in out.splitlines() if "limits.max_dynamic_pressure" in line
+               and "m/s" not in line)
+    assert float(row.split()[2]) == pytest.approx(errors[paths[1]], rel=0.05)
+
+
+def test_no_error_estimate_without_a_finer_solve(ascent200):
+    """A solve with no discretization estimate (not re-flown) has NaN error estimates."""
+    from ascent_opt.sensitivity import sensitivity_errors
+
+    problem, _ = ascent200
+    sol = solve(problem, MESH, resimulate=False)
+    rates = sensitivities(sol, ["limits.max_dynamic_pressure"])
+    assert math.isnan(sensitivity_errors(sol, rates)["limits.max_dynamic_pressure"])

@@ -268,13 +268,14 @@ def test_every_path_limit_is_checked_on_the_reflight():
 
 
 def test_a_reflight_the_integrator_cannot_fly_is_inaccurate_not_an_exception(monkeypatch):
-    import ascent_opt.nlp.optimize as optimize
+    from ascent_opt.simulation import reflight
+    from ascent_opt.simulation.simulate import SimulationError
 
     def fails(solution):
-        raise optimize.sim.SimulationError("integrator failed in phase burn at t = 1.0 s: "
-                                           "CV_TOO_MUCH_WORK")
+        raise SimulationError("integrator failed in phase burn at t = 1.0 s: "
+                              "CV_TOO_MUCH_WORK")
 
-    monkeypatch.setattr(optimize.reflight, "fly_controls", fails)
+    monkeypatch.setattr(reflight, "fly_controls", fails)
     sol = solve(load_problem("goddard_cops"), HermiteSimpson(20))
     assert sol.converged and sol.outcome == "inaccurate" and sol.resimulation is None
     assert sol.verdict.reasons == ("the re-flight failed: integrator failed in phase burn at "
@@ -339,3 +340,47 @@ def test_verified_bundled_solves_keep_their_propellant(name):
     assert all(d <= f for d, f in zip(mass_deficits(sol), floors, strict=True))
     check = {c.name: c for c in sol.verdict.checks}["propellant"]
     assert check.ok
+
+
+#: COPS 3.0 (Dolan, More, Munson 2004), Goddard rocket: h(T) = 1.01283 from h(0) = 1, the
+#: gain goddard_cops maximizes.
+GODDARD_GAIN = 0.01283
+
+
+def test_a_coarse_mesh_whose_reflight_agrees_is_not_verified_without_its_discretization():
+    """Goddard on HermiteSimpson(8), one mesh: the re-flight agrees with the NLP (every
+    re-flight check passes) but the NLP's optimum is 1.3 % below COPS's; the solve on the
+    mesh twice as fine moves it by 1.24 % (measured), over the 0.1 % objective tolerance:
+    inaccurate, and the check says how the error was estimated."""
+    sol = solve(load_problem("goddard_cops"), HermiteSimpson(8), refine=False)
+    actual = abs(sol.objective - GODDARD_GAIN) / GODDARD_GAIN
+    assert actual > 1e-2
+    checks = {c.name: c for c in sol.verdict.checks}
+    assert all(c.ok for name, c in checks.items() if name != "objective discretization")
+    check = checks["objective discretization"]
+    assert not check.ok and sol.outcome == "inaccurate"
+    assert check.method.startswith("finer mesh: every interval split in two")
+    assert sol.finer.method == (HermiteSimpson(16),)
+    assert check.miss / 100 == pytest.approx(
+        abs(sol.finer.objective - sol.objective) / abs(sol.objective), rel=1e-9)
+    assert 0.5 * actual < check.miss / 100 < 2 * actual
+    assert sol.method == (HermiteSimpson(8),)  # refine=False keeps the given mesh
+
+
+def test_refinement_goes_on_until_the_objective_is_accurate():
+    """Goddard from HermiteSimpson(2): the refinement verified it 1.35 % below COPS's
+    optimum (the re-flight agreed with a coarse NLP); the discretization estimate keeps
+    it refining, to within 0.1 % of h(T) - 1 = 0.01283, with the estimate and its method
+    in the summary and the CLI's text."""
+    from ascent_opt.cli import format_solution, result_document
+
+    problem = load_problem("goddard_cops")
+    sol = solve(problem, HermiteSimpson(2))
+    assert sol.success
+    assert abs(sol.objective - GODDARD_GAIN) <= 1e-3 * GODDARD_GAIN
+    check = next(c for c in sol.summary()["checks"] if c["name"] == "objective discretization")
+    assert check["ok"] and check["miss"] <= check["allowed"] == pytest.approx(0.1)
+    assert check["method"].startswith("finer mesh")
+    text = format_solution(result_document(problem, sol))
+    assert "discretization: objective discretization error estimate" in text
+    assert "on a mesh twice as fine" in text

@@ -32,16 +32,19 @@ from ..models.signals import names
 from ..pathlimits import active
 from ..phases import PhasePlan, plan_phases
 from ..problem import STEERING, Problem, require_problem
-from ..simulation import reflight
-from ..simulation import simulate as sim
 from ..validation import ProblemError, flag
 from . import points
 from .assembly import build, default_method, per_phase
 from .assembly import guess as cut_guess
-from .refine import refine_until_verified, solution_trajectory
+from .refine import (
+    refine_until_verified,
+    solution_trajectory,
+    with_discretization_estimate,
+    with_resimulation,
+)
 from .solution import PhaseResult, Solution, SolveError
 from .transcription import HermiteSimpson, Radau, Transcription, Trapezoidal
-from .verify import Verdict, failed, verify
+from .verify import Verdict, failed
 
 #: IPOPT defaults. The adaptive barrier update takes 17-33 iterations on the bundled
 #: problems where the monotone one takes 21-108, depending on the initial guess.
@@ -86,8 +89,14 @@ def solve(problem: Problem, method: Transcription | tuple | None = None,
         steering; ``"auto"`` (default): solve directly and continue only if that fails;
         ``"never"``. A continuation never replaces a failure by an error.
     refine : bool
+        A solve whose re-flight meets every check is solved once more, from its solution,
+        on a mesh twice as fine (every interval split in two): the objective's change is
+        its discretization error estimate (the verdict's ``objective discretization``
+        check, kept as ``Solution.finer``), which must be within the objective tolerance
+        for the solve to be verified; ``refine=False`` keeps the given mesh all the same.
         ``True`` (default): while the solution is converged but not verified (its
-        re-flight misses a path limit, a target or the objective), split the mesh
+        re-flight misses a path limit, a target or the objective, or the discretization
+        estimate is too large: the finer solve is then the next pass), split the mesh
         intervals where the error estimate is largest or where the re-flight exceeds a
         limit, and solve again from the last solution; at most ``max_refinements``
         passes (default ``problem.verification.max_refinements``). A refinement that no
@@ -149,9 +158,8 @@ def solve(problem: Problem, method: Transcription | tuple | None = None,
           "progress": progress, "reuse": _checked_reuse(reuse)}
     can_continue = (steering == "free" and warm_start is None
                     and binding.model_for(problem).gravity_turn)
-    if can_continue and continuation == "always":
-        warm_start = solve(problem, method, "gravity_turn", continuation="never", refine=False,
-                           **kw)
+    if can_continue and continuation == "always":  # a start only: not verified further
+        warm_start = _solve_once(problem, method, "gravity_turn", None, True, **kw)
         if not warm_start.converged:
             warm_start = None
     cache = kw["reuse"]
@@ -169,6 +177,8 @@ def solve(problem: Problem, method: Transcription | tuple | None = None,
     if sol.converged and resimulate and (refine or mesh_tolerance is not None):
         sol = refine_until_verified(sol, mesh_tolerance,
                                     budget if refine else max_refinements or 6, _resolve(kw))
+    elif sol.converged and resimulate:  # on this mesh alone: its discretization estimated
+        sol = with_discretization_estimate(sol, _resolve(kw))
     if cache is not None and first is method and sol.success and sol.method != (method,) * len(
             sol.method):
         cache.remember_mesh(problem, method, steering, sol.method)
@@ -178,10 +188,12 @@ def solve(problem: Problem, method: Transcription | tuple | None = None,
 
 
 def _resolve(kw):
-    """``solve_on(sol, methods) -> Solution``: a solve on a new mesh from ``sol``."""
-    def solve_on(sol, methods):
+    """``solve_on(sol, methods, resimulate=True) -> Solution``: a solve on a new mesh from
+    ``sol`` (re-flown and verified unless ``resimulate=False``)."""
+    def solve_on(sol, methods, resimulate=True):
         guess = cut_guess(sol.problem, sol.plan, sol.steering, solution_trajectory(sol))
-        return _solve_once(sol.problem, methods, sol.steering, None, True, guess=guess, **kw)
+        return _solve_once(sol.problem, methods, sol.steering, None, resimulate, guess=guess,
+                           **kw)
     return solve_on
 
 
@@ -425,7 +437,7 @@ def _finished(problem, method, steering, built, res, stats, opts, build_s, solve
             sol, verdict=failed(status, sol.diagnosis))
     if not resimulate:
         return replace(sol, verdict=Verdict("unverified", ("not re-flown (resimulate=False)",)))
-    return _with_resimulation(sol)
+    return with_resimulation(sol)
 
 
 @contextlib.contextmanager
@@ -628,22 +640,6 @@ def _guess_from_solution(problem, sol, steering):
     if sol.resimulation is None:
         raise ValueError("warm_start needs a solution solved with resimulate=True")
     return cut_guess(problem, plan_phases(problem, steering), steering, sol.resimulation)
-
-
-def _with_resimulation(sol):
-    """Re-fly the optimal controls with CVODES and give the verdict: the terminal miss,
-    the worst path-limit excess between nodes, each target and the objective."""
-    try:
-        traj = reflight.fly_controls(sol)
-    except sim.SimulationError as e:  # the controls cannot be flown: not an answer
-        return replace(sol, verdict=Verdict("inaccurate", (f"the re-flight failed: {e}",)))
-    err = {n: float(traj[n][-1] - v) for n, v in sol.final.items()}
-    lim = sol.problem.limits
-    worst = max((float(np.max(pl.excess(traj, lim))) for pl in active(lim)),
-                default=0.0)
-    sol = replace(sol, resimulation=traj, resim_final_error=err,
-                  resim_max_path_violation=max(worst, 0.0))
-    return replace(sol, verdict=verify(sol, traj))
 
 
 __all__ = ["HermiteSimpson", "Radau", "Trapezoidal", "solve", "Solution", "SolveError",

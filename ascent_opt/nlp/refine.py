@@ -3,9 +3,13 @@
 A solve whose re-flight misses is solved again on a finer mesh: the intervals split are
 those whose error estimate (:func:`interval_errors`: CVODES across the interval from the
 collocated state at its start, flown with the solution's own control interpolant, as the
-re-flight flies it) is largest, and those where the re-flight exceeds a path limit. The
-refinement stops when the solution is verified, when its budget of passes is spent, or
-when a pass no longer reduces either the error estimate or the worst miss (stalled).
+re-flight flies it) is largest, and those where the re-flight exceeds a path limit. A solve
+whose re-flight meets everything is solved once more on a mesh twice as fine
+(:func:`with_discretization_estimate`): the change of the objective is its discretization
+error estimate, which must be within the objective tolerance; where it is not, that finer
+solve is the next pass. The refinement stops when the solution is verified, when its budget
+of passes is spent, or when a pass no longer reduces either the error estimate or the worst
+miss (stalled).
 """
 
 import math
@@ -16,9 +20,18 @@ import numpy as np
 from ..models import binding
 from ..models.signals import names
 from ..pathlimits import active
+from ..simulation import reflight
 from ..simulation import simulate as sim
 from ..simulation.reflight import control_law
 from ..simulation.trajectory import Event, Trajectory
+from .verify import (
+    DISCRETIZATION,
+    Verdict,
+    discretization_check,
+    estimated,
+    verify,
+    with_discretization,
+)
 
 #: One of two refinement passes must cut the worst miss (relative to its allowance) below
 #: this factor times the best before them, or the refinement has stalled.
@@ -30,24 +43,29 @@ SPLIT_FRACTION = 0.2
 
 def refine_until_verified(sol, tol, budget, solve_on):
     """Split mesh intervals and solve again (``solve_on(sol, methods)``) until ``sol`` is
-    verified (and, with ``tol``, every interval's error estimate is below it), the budget
-    of passes is spent or the refinement stalls. Returns the verified solution, or else
-    the pass whose re-flight missed least, the reason the refinement stopped in
-    ``refinement`` and among the verdict's reasons; ``mesh_history`` lists every pass
-    as ``(nodes, largest error estimate, worst miss / allowance)``."""
+    verified (its objective's discretization error estimate included and, with ``tol``,
+    every interval's error estimate below it), the budget of passes is spent or the
+    refinement stalls. Returns the verified solution, or else the pass whose re-flight
+    missed least, the reason the refinement stopped in ``refinement`` and among the
+    verdict's reasons; ``mesh_history`` lists every pass as ``(nodes, largest error
+    estimate, worst miss / allowance)``."""
     history, best = [], None
     for k in range(budget + 1):
-        if k == 0 and sol.success and tol is None:
-            return sol  # verified on the first mesh: nothing to refine
         if sol.resimulation is None:  # the re-flight failed: nothing to refine from
             return sol
+        if k == 0 and sol.success and tol is None:
+            sol = with_discretization_estimate(sol, solve_on)
+            if sol.success:
+                return sol  # verified on the first mesh: nothing to refine
         try:
             errors = interval_errors(sol)
         except sim.SimulationError as e:
             return _stopped(best or sol, f"mesh refinement stopped: {e}", history, tol)
         worst_err = max(float(e.max()) for e in errors)
-        history.append((_nodes(sol.method), worst_err, sol.verdict.worst()))
         sol = replace(sol, mesh_errors=tuple(float(e.max()) for e in errors))
+        if sol.success and (tol is None or worst_err <= tol):
+            sol = with_discretization_estimate(sol, solve_on)
+        history.append((_nodes(sol.method), worst_err, sol.verdict.worst()))
         if sol.success and (tol is None or worst_err <= tol):
             return replace(sol, mesh_history=tuple(history),
                            refinement=f"verified after {k} refinements" if k else "")
@@ -59,15 +77,43 @@ def refine_until_verified(sol, tol, budget, solve_on):
         why = _stall(history, tol is not None and sol.success)
         if why:
             return _stopped(best, why, history, tol)
-        methods = tuple(m.refined(s) if len(s) else m for m, s in
-                        zip(sol.method, _intervals_to_split(sol, errors, tol), strict=True))
-        nxt = solve_on(sol, methods)
+        nxt = _next_pass(sol, errors, tol, solve_on)
         if not nxt.converged:
-            why = (f"mesh refinement stopped: the solve on {_nodes(methods)} nodes failed "
+            why = (f"mesh refinement stopped: the solve on {_nodes(nxt.method)} nodes failed "
                    f"({nxt.status})")
             return _stopped(best, why, history, tol)
         sol = nxt
     return sol
+
+
+def finer_mesh(methods):
+    """Each phase's transcription with every interval split in two."""
+    return tuple(m.refined(np.arange(m.count)) for m in methods)
+
+
+def with_discretization_estimate(sol, solve_on):
+    """``sol`` with the objective's discretization error estimate in its verdict (once):
+    the solve on a mesh twice as fine (:func:`finer_mesh`, ``solve_on(sol, methods)``,
+    started from ``sol``), kept as ``sol.finer``. Only for a solve whose re-flight meets
+    every other check (the others are inaccurate already)."""
+    if not sol.success or estimated(sol.verdict):
+        return sol
+    finer = solve_on(sol, finer_mesh(sol.method), resimulate=False)
+    check = discretization_check(sol, finer, sol.problem.verification.target)
+    return replace(sol, verdict=with_discretization(sol.verdict, check),
+                   finer=replace(finer, finer=None) if finer.converged else None)
+
+
+def _next_pass(sol, errors, tol, solve_on):
+    """The next refinement pass: the finer solve of the discretization estimate where that
+    estimate missed (solved already), else a solve with the intervals of
+    :func:`_intervals_to_split` split."""
+    missed = any(c.name == DISCRETIZATION and not c.ok for c in sol.verdict.checks)
+    if missed and sol.finer is not None:
+        return with_resimulation(replace(sol.finer, verdict=None))
+    methods = tuple(m.refined(s) if len(s) else m for m, s in
+                    zip(sol.method, _intervals_to_split(sol, errors, tol), strict=True))
+    return solve_on(sol, methods)
 
 
 def _nodes(methods):
@@ -191,3 +237,19 @@ def interval_errors(solution):
             errs.append(float(np.max(np.abs(x_int - xb) / ref)))
         out.append(np.array(errs))
     return tuple(out)
+
+
+def with_resimulation(sol):
+    """Re-fly the optimal controls with CVODES and give the verdict: the terminal miss,
+    the worst path-limit excess between nodes, each target and the objective."""
+    try:
+        traj = reflight.fly_controls(sol)
+    except sim.SimulationError as e:  # the controls cannot be flown: not an answer
+        return replace(sol, verdict=Verdict("inaccurate", (f"the re-flight failed: {e}",)))
+    err = {n: float(traj[n][-1] - v) for n, v in sol.final.items()}
+    lim = sol.problem.limits
+    worst = max((float(np.max(pl.excess(traj, lim))) for pl in active(lim)),
+                default=0.0)
+    sol = replace(sol, resimulation=traj, resim_final_error=err,
+                  resim_max_path_violation=max(worst, 0.0))
+    return replace(sol, verdict=verify(sol, traj))

@@ -74,6 +74,9 @@ class Solution:
     #: d(objective) / d(limit) of each path limit in force, per unit of its Limits field
     #: (``ascent_opt.nlp.optimize.shadow_prices``); empty unless IPOPT converged
     shadow_prices: dict = field(default_factory=dict)
+    #: The solve on a mesh twice as fine, from this one, that estimates the discretization
+    #: error of its objective and sensitivities (None where no estimate was made)
+    finer: object = field(default=None, repr=False)
     objective_function: object = field(default=None, repr=False)  # a callable objective
     targets_function: object = field(default=None, repr=False)  # callable targets
     raw: dict = field(default_factory=dict, repr=False)

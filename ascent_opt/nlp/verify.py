@@ -33,7 +33,8 @@ OUTCOMES = ("verified", "inaccurate", "failed", "unverified")
 class Check:
     """One comparison of the re-flight with the problem.
 
-    ``miss`` and ``allowed`` are in ``unit`` (``%`` for path limits, relative ones).
+    ``miss`` and ``allowed`` are in ``unit`` (``%`` for path limits, relative ones);
+    ``method`` says how a miss that is an estimate was estimated ("" for the others).
     """
 
     name: str
@@ -42,10 +43,11 @@ class Check:
     unit: str
     ok: bool
     text: str  # the miss in words
+    method: str = ""
 
     def as_dict(self):
         return {"name": self.name, "miss": self.miss, "allowed": self.allowed,
-                "unit": self.unit, "ok": self.ok, "text": self.text}
+                "unit": self.unit, "ok": self.ok, "text": self.text, "method": self.method}
 
 
 @dataclass(frozen=True)
@@ -63,8 +65,9 @@ class Verdict:
     def text(self):
         """One line: the outcome, then the reasons (``;``-separated)."""
         if self.outcome == "verified":
-            return ("verified: the re-flight meets every path limit and target "
-                    f"({len(self.checks)} checks)")
+            return ("verified: the re-flight meets every path limit and target, and the "
+                    f"objective's discretization error is within tolerance ({len(self.checks)} "
+                    "checks)")
         return f"{self.outcome}: " + "; ".join(self.reasons) if self.reasons else self.outcome
 
     def worst(self):
@@ -181,6 +184,45 @@ def objective_checks(solution, flight, rel):
     return [Check("objective", 100 * miss, 100 * rel, "%", miss <= rel,
                   f"re-flown objective {value:.6g} differs from the collocated {J:.6g} by "
                   f"{100 * miss:.3g} % ({100 * rel:g} % allowed)")]
+
+
+#: The name of the check on the objective's discretization error.
+DISCRETIZATION = "objective discretization"
+#: How it is estimated.
+FINER_MESH = "finer mesh: every interval split in two, solved from this solution"
+
+
+def discretization_check(solution, finer, rel):
+    """The objective's discretization error, estimated as its change on a mesh twice as
+    fine (``finer``, solved from ``solution``), against ``rel`` relative (the objective
+    check's floor where the objective is near zero). A re-flight agrees with the NLP it
+    flies, however coarse its mesh: only a finer mesh says how far the NLP's optimum is
+    from the problem's. Not estimated (a miss) if the finer solve did not converge."""
+    nodes = sum(len(m.state_tau) for m in finer.method)
+    if not finer.converged:
+        return Check(DISCRETIZATION, 1.0, 0.0, "", False,
+                     f"the objective's discretization error is not estimated: the solve on "
+                     f"a mesh twice as fine ({nodes} nodes) failed ({finer.status})",
+                     FINER_MESH)
+    J, fine = float(solution.objective), float(finer.objective)
+    floor = _objective_floor(solution.problem, solution)
+    miss = abs(fine - J) / max(abs(J), floor)
+    return Check(DISCRETIZATION, 100 * miss, 100 * rel, "%", miss <= rel,
+                 f"objective discretization error estimate {100 * miss:.3g} % "
+                 f"({100 * rel:g} % allowed): the objective {J:.6g} is {fine:.6g} on a mesh "
+                 f"twice as fine ({nodes} nodes)", FINER_MESH)
+
+
+def with_discretization(verdict, check):
+    """``verdict`` with the discretization ``check`` added (inaccurate if it misses)."""
+    reasons = verdict.reasons + (() if check.ok else (check.text,))
+    outcome = verdict.outcome if check.ok else "inaccurate"
+    return Verdict(outcome, reasons, verdict.checks + (check,))
+
+
+def estimated(verdict):
+    """Whether ``verdict`` has its objective discretization check."""
+    return verdict is not None and any(c.name == DISCRETIZATION for c in verdict.checks)
 
 
 def reflown_finals(solution, flight):
