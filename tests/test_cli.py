@@ -267,7 +267,10 @@ def test_solve_progress_goes_to_stderr_only(capfd):
     assert code == 0
     assert _json.loads(out)["success"] is True
     lines = [ln for ln in err.splitlines() if ln.startswith("ipopt iter")]
-    assert len(lines) == _json.loads(out)["iterations"] + 1
+    # two IPOPT runs: the solve, then its finer mesh (the discretization estimate)
+    starts = [k for k, ln in enumerate(lines) if ln.startswith("ipopt iter    0 ")]
+    assert len(starts) == 2
+    assert starts[1] == _json.loads(out)["iterations"] + 1
 
 
 # ---------------------------------------------------------------- units at the surface
@@ -358,11 +361,11 @@ def test_the_log_holds_every_solve_pass(tmp_path, capsys):
     """A coarse mesh is solved again on refined ones (after a gravity-turn continuation):
     --log keeps every IPOPT run, not the last alone, and a second run replaces the file."""
     log = tmp_path / "ipopt.log"
-    status, text, _ = run(capsys, "solve", "ascent200", "--nodes", "10", "--log", str(log))
+    status, text, _ = run(capsys, "solve", "ascent200", "--nodes", "20", "--log", str(log))
     assert status == 0 and "refinements" in text
     runs = log.read_text().count("EXIT:")
     assert runs >= 3
-    run(capsys, "solve", "ascent200", "--nodes", "10", "--log", str(log))
+    run(capsys, "solve", "ascent200", "--nodes", "20", "--log", str(log))
     assert log.read_text().count("EXIT:") == runs
 
 
