@@ -243,7 +243,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="one updating line on stderr: cases done/total, failed, rate")
     p.add_argument("--sensitivities", action="store_true",
                    help="solve studies: also d objective / d input of every varied input at "
-                   "each optimum (columns d_objective/d_<path>)")
+                   "each optimum (columns d_objective/d_<path>) and its discretization error "
+                   "estimate (d_objective_error/d_<path>)")
     p.add_argument("--no-reuse", action="store_true",
                    help="build every solve case's NLP afresh (by default cases of one structure "
                    "share one parametric NLP and solver, warm-started from a finished case)")

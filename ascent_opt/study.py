@@ -419,6 +419,12 @@ def sensitivity_column(path):
     return f"d_objective/d_{path}"
 
 
+def sensitivity_error_column(path):
+    """The column of the discretization error estimate of d objective / d input
+    (:func:`ascent_opt.sensitivity.sensitivity_errors`)."""
+    return f"d_objective_error/d_{path}"
+
+
 #: Per process, the frozen solver caches of the studies run in it, by (anchor, method).
 _CACHES = {}
 _MAX_CACHES = 4
@@ -461,11 +467,14 @@ def _run_case(task, method, problem):
             solution = solve(problem, method, reuse=cache)
             out = solve_outputs(solution)
             if isinstance(task, tuple) and task[1]:
-                from .sensitivity import sensitivities
+                from .sensitivity import sensitivities, sensitivity_errors
 
                 rates = (sensitivities(solution, task[1]) if solution.converged
                          else dict.fromkeys(task[1], None))
+                errors = (sensitivity_errors(solution, rates) if solution.converged
+                          else dict.fromkeys(task[1], None))
                 out.update({sensitivity_column(k): v for k, v in rates.items()})
+                out.update({sensitivity_error_column(k): v for k, v in errors.items()})
         elif task == "simulate":
             from .simulation.simulate import simulate
 
@@ -970,7 +979,9 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         One updating line on stderr: cases done/total, failed, rate.
     sensitivities : bool
         ``task="solve"``: also d objective / d input of every varied input at each optimum
-        (columns ``d_objective/d_<path>``, :func:`ascent_opt.sensitivity.sensitivities`).
+        (columns ``d_objective/d_<path>``, :func:`ascent_opt.sensitivity.sensitivities`),
+        each with its discretization error estimate (``d_objective_error/d_<path>``,
+        :func:`ascent_opt.sensitivity.sensitivity_errors`).
     scheduler : str or distributed.Client
         Run the cases on a Dask cluster instead of local processes: a scheduler address
         (``"tcp://host:8786"``) or a ``Client``. Workers get plain data and build their own
@@ -1042,7 +1053,8 @@ def study(problem, vary: dict, design: str = "grid", n: int | None = None, seed:
         if task != "solve":
             raise ProblemError(f"sensitivities = True needs task = 'solve', not {show(task)}")
         run = ("solve", tuple(vary))
-        outputs = outputs + tuple(sensitivity_column(p) for p in vary)
+        outputs = outputs + tuple(sensitivity_column(p) for p in vary) + tuple(
+            sensitivity_error_column(p) for p in vary)
     if task == "solve" and reuse:
         run = ("solve", run[1] if isinstance(run, tuple) else (), problem)
     columns = list(dict.fromkeys(["case", *inputs, *outputs, "success", "error", "seconds"]))

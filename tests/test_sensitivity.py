@@ -160,3 +160,20 @@ def test_no_error_estimate_without_a_finer_solve(ascent200):
     sol = solve(problem, MESH, resimulate=False)
     rates = sensitivities(sol, ["limits.max_dynamic_pressure"])
     assert math.isnan(sensitivity_errors(sol, rates)["limits.max_dynamic_pressure"])
+
+
+def test_a_study_reports_each_sensitivity_with_its_error_estimate():
+    """A solve study's rows carry each rate's discretization error estimate beside it, the
+    change of the rate on its case's finer mesh, as a solve of that case alone gives it."""
+    from ascent_opt.sensitivity import sensitivity_errors
+    from ascent_opt.study import study
+
+    problem = load_problem("ascent200")
+    path = "limits.max_dynamic_pressure"
+    result = study(problem, {path: [45e3]}, method=MESH, sensitivities=True)
+    row = result.rows[0]
+    case = set_path(problem, path, 45e3)
+    alone = solve(case, MESH)
+    errors = sensitivity_errors(alone, sensitivities(alone, [path]))
+    assert row["success"] and errors[path] > 0
+    assert row[f"d_objective_error/d_{path}"] == pytest.approx(errors[path], rel=1e-3)
