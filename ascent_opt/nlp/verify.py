@@ -5,9 +5,13 @@ A solution is
 * ``verified``: IPOPT converged and the CVODES re-flight of its controls, from the
   initial state, meets every path limit between nodes, every target and the objective
   within the problem's :class:`~ascent_opt.problem.Verification` tolerances, and no stage
-  burns propellant it does not have (its mass stays above its burn-out mass);
-* ``inaccurate``: IPOPT converged on the mesh, but the re-flight misses; each miss is
-  named (``"re-flown q exceeds max_dynamic_pressure by 12.8 % at t = 81.0 s"``);
+  burns propellant it does not have (its mass stays above its burn-out mass), and the
+  objective's discretization error estimate, its change on a mesh twice as fine
+  (:func:`ascent_opt.nlp.refine.with_discretization_estimate`), is within the objective
+  tolerance;
+* ``inaccurate``: IPOPT converged on the mesh, but the re-flight misses or the
+  discretization estimate is above tolerance; each miss is named (``"re-flown q exceeds
+  max_dynamic_pressure by 12.8 % at t = 81.0 s"``);
 * ``failed``: IPOPT did not converge (its status and the most violated constraints);
 * ``unverified``: IPOPT converged and no re-flight was asked for (``resimulate=False``).
 
