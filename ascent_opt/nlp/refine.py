@@ -191,8 +191,8 @@ def _intervals_to_split(sol, errors, tol):
 
 
 def solution_trajectory(sol):
-    """The collocated solution as a Trajectory (states and controls at the state nodes),
-    to start the next mesh from."""
+    """The collocated solution as a Trajectory (states, controls, speed and altitude at
+    the state nodes), to start the next mesh from."""
     times, phase, series, events = [], [], {}, []
     for i, (ph, res) in enumerate(zip(sol.plan, sol.phases, strict=True)):
         times.append(res.time)
@@ -201,6 +201,10 @@ def solution_trajectory(sol):
             series.setdefault(n, []).append(v)
         for n, v in res.controls.items():
             series.setdefault(n, []).append(np.interp(res.time, res.control_time, v))
+        for n in ("speed", "altitude"):  # where a phase ends on them (a tower), by name
+            if n in res.outputs and n not in res.states:
+                series.setdefault(n, []).append(np.interp(res.time, res.point_time,
+                                                          res.outputs[n]))
         if ph.ends_at_pitchover:
             events.append(Event("pitchover", float(res.time[-1])))
         if not ph.coast and not ph.ends_at_pitchover:
