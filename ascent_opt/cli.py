@@ -279,7 +279,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="one updating line on stderr: cases done/total, failed, rate")
     p.add_argument("--sensitivities", action="store_true",
                    help="solve studies: also d objective / d input of every varied input at "
-                   "each optimum (columns d_objective/d_<path>)")
+                   "each optimum (columns d_objective/d_<path>) and its discretization error "
+                   "estimate (d_objective_error/d_<path>)")
     p.add_argument("--no-reuse", action="store_true",
                    help="build every solve case's NLP afresh (by default cases of one structure "
                    "share one parametric NLP and solver, warm-started from a finished case)")
@@ -402,9 +403,11 @@ def _cmd_solve(args) -> int:
                 refine=not args.no_refine)
     doc = result_document(problem, sol, source)
     if args.sensitivities:
-        from .sensitivity import sensitivities
+        from .sensitivity import sensitivities, sensitivity_errors
 
         doc["sensitivities"] = sensitivities(sol) if sol.converged else None
+        doc["sensitivity_errors"] = (sensitivity_errors(sol, doc["sensitivities"])
+                                     if sol.converged else None)
     flown = sol if sol.resimulation is not None else None
     unwritten = args.out is not None and args.out.suffix.lower() == ".csv" and flown is None
     if unwritten:  # a failed solve has no flown trajectory: reported, no table written
@@ -442,6 +445,9 @@ def format_solution(doc):
     ]
     if doc["refinement"]:
         lines.append(f"  {doc['refinement']}")
+    estimate = next((c for c in doc["checks"] if c["name"] == "objective discretization"), None)
+    if estimate is not None and estimate["ok"]:
+        lines.append(f"  discretization: {estimate['text']}")
     if doc["outcome"] == "failed":
         lines += ["", "most violated constraints:"] + [f"  {d}" for d in doc["diagnosis"]]
         return "\n".join(lines)
@@ -482,9 +488,13 @@ def format_solution(doc):
     ]
     rates = doc.get("sensitivities") or {}
     if rates:
+        errors = doc.get("sensitivity_errors") or {}
         lines += ["", f"sensitivities (d {doc['objective_name'].split()[-1]} / d input, per SI "
-                  "unit of the input)"]
-        lines += [f"  {name:<36} {value:+.4g}" for name, value in rates.items()]
+                  "unit of the input; error: discretization error estimate, the change on a "
+                  "mesh twice as fine)",
+                  f"  {'input':<36} {'d/d input':>11} {'error':>9}"]
+        lines += [f"  {name:<36} {value:+11.4g} {errors.get(name, math.nan):9.2g}"
+                  for name, value in rates.items()]
     prices = doc.get("shadow_prices") or {}
     if prices:
         units = doc["units"].get("shadow_prices", {})

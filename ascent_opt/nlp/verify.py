@@ -4,9 +4,14 @@ A solution is
 
 * ``verified``: IPOPT converged and the CVODES re-flight of its controls, from the
   initial state, meets every path limit between nodes, every target and the objective
-  within the problem's :class:`~ascent_opt.problem.Verification` tolerances;
-* ``inaccurate``: IPOPT converged on the mesh, but the re-flight misses; each miss is
-  named (``"re-flown q exceeds max_dynamic_pressure by 12.8 % at t = 81.0 s"``);
+  within the problem's :class:`~ascent_opt.problem.Verification` tolerances, and no stage
+  burns propellant it does not have (its mass stays above its burn-out mass), and the
+  objective's discretization error estimate, its change on a mesh twice as fine
+  (:func:`ascent_opt.nlp.refine.with_discretization_estimate`), is within the objective
+  tolerance;
+* ``inaccurate``: IPOPT converged on the mesh, but the re-flight misses or the
+  discretization estimate is above tolerance; each miss is named (``"re-flown q exceeds
+  max_dynamic_pressure by 12.8 % at t = 81.0 s"``);
 * ``failed``: IPOPT did not converge (its status and the most violated constraints);
 * ``unverified``: IPOPT converged and no re-flight was asked for (``resimulate=False``).
 
@@ -32,7 +37,8 @@ OUTCOMES = ("verified", "inaccurate", "failed", "unverified")
 class Check:
     """One comparison of the re-flight with the problem.
 
-    ``miss`` and ``allowed`` are in ``unit`` (``%`` for path limits, relative ones).
+    ``miss`` and ``allowed`` are in ``unit`` (``%`` for path limits, relative ones);
+    ``method`` says how a miss that is an estimate was estimated ("" for the others).
     """
 
     name: str
@@ -41,10 +47,11 @@ class Check:
     unit: str
     ok: bool
     text: str  # the miss in words
+    method: str = ""
 
     def as_dict(self):
         return {"name": self.name, "miss": self.miss, "allowed": self.allowed,
-                "unit": self.unit, "ok": self.ok, "text": self.text}
+                "unit": self.unit, "ok": self.ok, "text": self.text, "method": self.method}
 
 
 @dataclass(frozen=True)
@@ -62,8 +69,9 @@ class Verdict:
     def text(self):
         """One line: the outcome, then the reasons (``;``-separated)."""
         if self.outcome == "verified":
-            return ("verified: the re-flight meets every path limit and target "
-                    f"({len(self.checks)} checks)")
+            return ("verified: the re-flight meets every path limit and target, and the "
+                    f"objective's discretization error is within tolerance ({len(self.checks)} "
+                    "checks)")
         return f"{self.outcome}: " + "; ".join(self.reasons) if self.reasons else self.outcome
 
     def worst(self):
@@ -91,6 +99,7 @@ def verify(solution, flight) -> Verdict:
     checks += objective_checks(solution, flight, tol.target)
     checks += user_target_checks(solution, flight, tol.target)
     checks += ground_checks(problem, flight, tol.target)
+    checks += propellant_checks(solution, flight)
     if not getattr(flight, "success", True):
         checks.append(Check("re-flight", 1.0, 0.0, "", False,
                             f"the re-flight ended early: {flight.message}"))
@@ -181,6 +190,45 @@ def objective_checks(solution, flight, rel):
                   f"{100 * miss:.3g} % ({100 * rel:g} % allowed)")]
 
 
+#: The name of the check on the objective's discretization error.
+DISCRETIZATION = "objective discretization"
+#: How it is estimated.
+FINER_MESH = "finer mesh: every interval split in two, solved from this solution"
+
+
+def discretization_check(solution, finer, rel):
+    """The objective's discretization error, estimated as its change on a mesh twice as
+    fine (``finer``, solved from ``solution``), against ``rel`` relative (the objective
+    check's floor where the objective is near zero). A re-flight agrees with the NLP it
+    flies, however coarse its mesh: only a finer mesh says how far the NLP's optimum is
+    from the problem's. Not estimated (a miss) if the finer solve did not converge."""
+    nodes = sum(len(m.state_tau) for m in finer.method)
+    if not finer.converged:
+        return Check(DISCRETIZATION, 1.0, 0.0, "", False,
+                     f"the objective's discretization error is not estimated: the solve on "
+                     f"a mesh twice as fine ({nodes} nodes) failed ({finer.status})",
+                     FINER_MESH)
+    J, fine = float(solution.objective), float(finer.objective)
+    floor = _objective_floor(solution.problem, solution)
+    miss = abs(fine - J) / max(abs(J), floor)
+    return Check(DISCRETIZATION, 100 * miss, 100 * rel, "%", miss <= rel,
+                 f"objective discretization error estimate {100 * miss:.3g} % "
+                 f"({100 * rel:g} % allowed): the objective {J:.6g} is {fine:.6g} on a mesh "
+                 f"twice as fine ({nodes} nodes)", FINER_MESH)
+
+
+def with_discretization(verdict, check):
+    """``verdict`` with the discretization ``check`` added (inaccurate if it misses)."""
+    reasons = verdict.reasons + (() if check.ok else (check.text,))
+    outcome = verdict.outcome if check.ok else "inaccurate"
+    return Verdict(outcome, reasons, verdict.checks + (check,))
+
+
+def estimated(verdict):
+    """Whether ``verdict`` has its objective discretization check."""
+    return verdict is not None and any(c.name == DISCRETIZATION for c in verdict.checks)
+
+
 def reflown_finals(solution, flight):
     """The final quantities of the re-flight by name, numbers: every state and output at
     its end, ``final_time`` and the loss integrals (what objective and target callables
@@ -237,6 +285,51 @@ def ground_checks(problem, flight, rel):
     return [Check("ground", max(floor - float(h[k]), 0.0), 0.0, "m", ok,
                   f"the re-flight is below the ground by {_length(-float(h[k]))} at t = "
                   f"{flight.time[k]:.1f} s")] if not ok else []
+
+
+#: A phase's mass may fall below its floor by this fraction of the stage's mass at ignition
+#: (the NLP's bound tolerance, CVODES rounding) and still hold; any more is propellant
+#: that is not there.
+MASS_FLOOR = 1e-6
+
+
+def propellant_checks(solution, flight):
+    """No stage burns propellant it does not have: in each phase, the re-flown mass and
+    the collocated one stay above the burn-out mass of the phase's stage (its dry mass and
+    everything it carries: the stages above, payload, fairing), within MASS_FLOOR of the
+    stage's mass at ignition. One check: the largest deficit relative to its allowance,
+    in kg, with where and when."""
+    veh = solution.problem.vehicle
+    worst = None
+    for i, (ph, res) in enumerate(zip(solution.plan, solution.phases, strict=True)):
+        stage = veh.stages[ph.stage]
+        floor = veh.mass_at_ignition(ph.stage) - stage.propellant_mass
+        allowed = MASS_FLOOR * veh.mass_at_ignition(ph.stage)
+        mask = np.asarray(flight.phase) == i
+        for source, t, m in (("re-flown", np.asarray(flight.time)[mask],
+                              np.asarray(flight["m"])[mask]),
+                             ("collocated", np.asarray(res.time),
+                              np.asarray(res.states["m"]))):
+            if m.size == 0:
+                continue
+            k = int(np.argmin(m))
+            deficit = float(floor - m[k])
+            found = (deficit / allowed, deficit, allowed, source, float(t[k]), float(m[k]),
+                     floor, stage.name)
+            if worst is None or found[0] > worst[0]:
+                worst = found
+    if worst is None:
+        return []
+    _, deficit, allowed, source, t, m, floor, name = worst
+    ok = deficit <= allowed
+    if not ok:
+        text = (f"the {source} mass falls {deficit:.3g} kg below the burn-out mass of "
+                f"{name} ({floor:.6g} kg) at t = {t:.1f} s: it burns propellant the stage "
+                f"does not have ({allowed:.2g} kg allowed)")
+    else:
+        text = (f"the mass stays above each stage's burn-out mass: closest {-deficit:+.3g} kg "
+                f"({source}, {name}, t = {t:.1f} s; {allowed:.2g} kg below allowed)")
+    return [Check("propellant", max(deficit, 0.0), allowed, "kg", ok, text)]
 
 
 def _final_state(problem, flight):
