@@ -105,7 +105,7 @@ class CaseLoads:
         return float(self.series["time"][k]), float(abs(self.series[key][k]))
 
     def at_peak(self, key):
-        """Every series (and ``phase``) where |series ``key``| peaks (:meth:`peak`), as
+        """Every series (and ``phase``) where ``|series[key]|`` peaks (:meth:`peak`), as
         floats; None where it has no finite value."""
         if key in self.located:
             return self.located[key][2]
