@@ -94,6 +94,19 @@ class _Parser(argparse.ArgumentParser):
 # ---------------------------------------------------------------- entry point
 
 
+def run():
+    """The ``ascent-opt`` program: :func:`main` on ``sys.argv[1:]``, then exit with its
+    status. An interrupted run ends at once (``os._exit``): a Ctrl-C that came while a
+    module loaded can leave CPython's "unhandled KeyboardInterrupt" mark set, and at a
+    normal exit CPython would then end the process by SIGINT (status -2) instead of 130."""
+    status = main()
+    if status == EXIT_INTERRUPTED:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
 def main(argv=None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status.
 
@@ -106,12 +119,20 @@ def main(argv=None) -> int:
     ours = previous is signal.default_int_handler and threading.current_thread() is \
         threading.main_thread()  # a Ctrl-C the caller ignores stays ignored
     if ours:
+        interrupt.forget_received()
         signal.signal(signal.SIGINT, interrupt.on_sigint)
     try:
         with interrupt.exit_on_interrupt(EXIT_INTERRUPTED, INTERRUPTED):
             return _run(argv)
     except KeyboardInterrupt:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C: no traceback
+        print(INTERRUPTED, file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    except Exception:
+        if not (ours and interrupt.received()):
+            raise
+        # a Ctrl-C that landed in an extension module's import comes out as its ImportError
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         print(INTERRUPTED, file=sys.stderr, flush=True)
         return EXIT_INTERRUPTED
     finally:

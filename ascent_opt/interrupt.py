@@ -29,11 +29,24 @@ import signal
 import sys
 import threading
 
-__all__ = ["interruptible", "in_thread", "on_sigint", "exit_on_interrupt"]
+__all__ = ["interruptible", "in_thread", "on_sigint", "exit_on_interrupt", "received",
+           "forget_received"]
 
 #: Seconds after which a Ctrl-C that arrived inside CasADi's wrapper is delivered again.
 RETRY = 0.02
 _exit = []  # (status, message) of exit_on_interrupt
+_received = []  # the signals on_sigint has taken
+
+
+def received():
+    """Whether :func:`on_sigint` has taken a Ctrl-C: an exception that follows one may be
+    its disguise (an extension module interrupted while it loads raises ImportError)."""
+    return bool(_received)
+
+
+def forget_received():
+    """Start afresh: :func:`received` is False until the next Ctrl-C."""
+    _received.clear()
 
 
 def _on_main_thread():
@@ -132,6 +145,7 @@ def on_sigint(signum, frame):
     """SIGINT handler raising KeyboardInterrupt, except inside CasADi's Python wrapper
     (whose argument conversion would swallow it, and the run would go on as if no Ctrl-C
     came): there the signal is sent again to the main thread :data:`RETRY` s later."""
+    _received.append(signum)
     module = frame.f_globals.get("__name__", "") if frame is not None else ""
     if module.partition(".")[0] == "casadi":
         retry = threading.Timer(RETRY, signal.pthread_kill,

@@ -134,3 +134,16 @@ def test_an_interrupted_batch_raises_keyboard_interrupt(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         simulate_batch([problem] * 2, jit=False)
     assert time.perf_counter() - t0 < 1.0 + LATENCY
+
+
+def test_ctrl_c_at_any_moment_of_the_imports_exits_130(tmp_path):
+    """A Ctrl-C that lands while a module loads: once every 10 ms over the imports, the
+    command still ends with status 130 and its one line. Before: about 1 run in 8 ended
+    by SIGINT (status -2, CPython's mark of an unhandled interrupt left by an import) or
+    with an ImportError traceback (status 1, numpy's extension interrupted as it loaded)."""
+    path = long_flight(tmp_path)
+    outcomes = [interrupt_after(0.12 + 0.01 * k, "simulate", str(path), cwd=tmp_path)
+                for k in range(30)]
+    bad = [(s, err[-300:]) for s, _, err, _ in outcomes
+           if s != 130 or err.splitlines() != ["ascent-opt: interrupted"]]
+    assert bad == []
