@@ -148,22 +148,27 @@ def _check_start_dynamic_pressure(problem, start):
             "slower")
 
 
-def _gravity(problem, h):
-    """Gravity (m/s^2) the flat model applies at altitude h (m): its ``gravity_loss_rate``
-    (g sin gamma) in a climb straight up."""
+def _straight_up(problem, h, speed):
+    """The flat model's outputs (first stage, engine off) climbing straight up at altitude
+    h (m) and ``speed`` (m/s)."""
     from .models import dynamics
 
     stage = problem.vehicle.stages[0]
     model = dynamics.MODELS[problem.model](problem, stage.drag_coefficient)
     x = np.array(model.initial_state(problem), dtype=float)
     if isinstance(model, dynamics.FlatModel):
-        x[model.index("V")], x[model.index("gamma")], x[model.index("h")] = 1e3, math.pi / 2, h
-    else:  # the Cartesian model: 1 km/s straight up
+        x[model.index("V")], x[model.index("gamma")], x[model.index("h")] = speed, math.pi / 2, h
+    else:  # the Cartesian model
         ih, ivx, ivy = model._roles()
-        x[ih], x[ivx], x[ivy] = h, 0.0, 1e3
-    values = model.f(t=0.0, x=x, u=np.zeros(model.nu),
-                     p=model.stage_parameters(stage, problem.earth.g0))
-    return float(values["gravity_loss_rate"])
+        x[ih], x[ivx], x[ivy] = h, 0.0, speed
+    return model.f(t=0.0, x=x, u=np.zeros(model.nu),
+                   p=model.stage_parameters(stage, problem.earth.g0))
+
+
+def _gravity(problem, h):
+    """Gravity (m/s^2) the flat model applies at altitude h (m): its ``gravity_loss_rate``
+    (g sin gamma) in a climb straight up."""
+    return float(_straight_up(problem, h, 1e3)["gravity_loss_rate"])
 
 
 def _check_tower_dynamic_pressure(problem, start):
@@ -179,7 +184,7 @@ def _check_tower_dynamic_pressure(problem, start):
     if accel <= 0:
         return  # the rise may be as slow as it likes: no altitude bound
     h_hi = h0 + (vt**2 - ini.speed**2) / (2.0 * accel)
-    q = 0.5 * float(problem.atmosphere.density(h_hi)) * vt**2
+    q = float(_straight_up(problem, h_hi, vt)["dynamic_pressure"])
     if limit < q:
         raise ProblemError(
             f"limits.max_dynamic_pressure = {limit:g} Pa: below {q:.5g} Pa, the least "
@@ -269,7 +274,10 @@ def _check_pad_climb(problem, n):
 
 
 def ideal_delta_v(problem):
-    """Sum over the stages of ``c ln(m_ignition / m_burnout)`` (m/s), c = T_vac / mdot."""
+    """Sum over the stages of the rocket equation's ``Isp_vac g0 ln(m_ignition / m_burnout)``
+    (m/s)."""
+    from .models.propulsion import rocket_equation_delta_v
+
     veh, g0 = problem.vehicle, problem.earth.g0
     total = 0.0
     for k, stage in enumerate(veh.stages):
@@ -277,7 +285,7 @@ def ideal_delta_v(problem):
         burnout = m0 - stage.propellant_mass
         if burnout <= 0:
             return math.inf  # nothing left at burn-out: no bound
-        total += stage.thrust_vac / stage.mass_flow_at(g0) * math.log(m0 / burnout)
+        total += rocket_equation_delta_v(stage.isp_vac, g0, m0, burnout)
     return total
 
 
