@@ -53,7 +53,7 @@ def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
     if steered and ini.tower is not None:
         stage = veh.stages[0]
         phases.append(PhasePlan("tower_clearance", 0, vertical=True, throttle=_throttle(stage),
-                                min_mass=veh.mass_at_ignition(0) - stage.propellant_mass,
+                                min_mass=veh.burnout_mass(0),
                                 ends_at=ini.tower))
     elif steered and model.singular_at_rest and ini.speed == 0:
         raise ProblemError(
@@ -63,11 +63,11 @@ def plan_phases(problem: Problem, steering: str | None = None) -> tuple:
     if steering == "gravity_turn" and vertical_start:
         phases.append(PhasePlan("vertical_rise", 0, vertical=True,
                                 throttle=_throttle(veh.stages[0]),
-                                min_mass=veh.mass_at_ignition(0) - veh.stages[0].propellant_mass,
+                                min_mass=veh.burnout_mass(0),
                                 ends_at_pitchover=True, kick_after=steering == "gravity_turn"))
     for k, stage in enumerate(veh.stages):
         last = k == len(veh.stages) - 1
-        burnout_mass = veh.mass_at_ignition(k) - stage.propellant_mass
+        burnout_mass = veh.burnout_mass(k)
         fixed = stage.min_throttle >= 1.0 and not last and not (phases and k == 0)
         name = {"vertical": "vertical", "gravity_turn": "gravity_turn", "free": "burn",
                 "linear_tangent": "linear_tangent"}[steering]

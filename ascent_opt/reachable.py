@@ -282,7 +282,7 @@ def ideal_delta_v(problem):
     total = 0.0
     for k, stage in enumerate(veh.stages):
         m0 = veh.mass_at_ignition(k)
-        burnout = m0 - stage.propellant_mass
+        burnout = veh.burnout_mass(k)
         if burnout <= 0:
             return math.inf  # nothing left at burn-out: no bound
         total += rocket_equation_delta_v(stage.isp_vac, g0, m0, burnout)

@@ -176,6 +176,11 @@ class Vehicle:
         fairing = self.fairing_mass if k <= self.fairing_stage else 0.0
         return sum(s.wet_mass for s in self.stages[k:]) + self.payload_mass + fairing
 
+    def burnout_mass(self, k):
+        """Mass when stage k has burnt all its propellant (kg): its ignition mass less the
+        propellant."""
+        return self.mass_at_ignition(k) - self.stages[k].propellant_mass
+
     def dropped_after(self, k):
         """Mass dropped at the burn-out of stage k (kg): its dry mass, and the fairing."""
         if k == len(self.stages) - 1:

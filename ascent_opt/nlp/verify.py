@@ -303,7 +303,7 @@ def propellant_checks(solution, flight):
     worst = None
     for i, (ph, res) in enumerate(zip(solution.plan, solution.phases, strict=True)):
         stage = veh.stages[ph.stage]
-        floor = veh.mass_at_ignition(ph.stage) - stage.propellant_mass
+        floor = veh.burnout_mass(ph.stage)
         allowed = MASS_FLOOR * veh.mass_at_ignition(ph.stage)
         mask = np.asarray(flight.phase) == i
         for source, t, m in (("re-flown", np.asarray(flight.time)[mask],
