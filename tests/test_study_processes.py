@@ -66,6 +66,20 @@ def wait_gone(procs, seconds):
     return time.monotonic() - t0
 
 
+def assert_workers_die_with(proc, workers, n):
+    """``proc`` has ``n`` ``workers``; after ``kill -9`` of ``proc`` none is left within 5 s
+    (every process is killed at the end, whatever the outcome)."""
+    try:
+        assert len(workers) == n
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(30)
+        assert wait_gone(workers, 5.0) is not None
+    finally:
+        proc.kill()
+        for w in alive(workers):
+            w.kill()
+
+
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
 def test_the_workers_end_with_the_sweep(tmp_path, sig):
     proc, parent, workers = started_sweep(tmp_path)
@@ -157,15 +171,7 @@ def test_spawned_workers_end_with_their_study_too(tmp_path):
         if len(workers) == 2:
             break
         time.sleep(0.05)
-    try:
-        assert len(workers) == 2
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(30)
-        assert wait_gone(workers, 5.0) is not None
-    finally:
-        proc.kill()
-        for w in alive(workers):
-            w.kill()
+    assert_workers_die_with(proc, workers, 2)
 
 
 def test_batch_flight_workers_end_with_their_process(tmp_path):
@@ -183,12 +189,4 @@ def test_batch_flight_workers_end_with_their_process(tmp_path):
     while not parent.children() and time.monotonic() < deadline:
         time.sleep(0.05)
     workers = parent.children()
-    try:
-        assert len(workers) == 1
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(30)
-        assert wait_gone(workers, 5.0) is not None
-    finally:
-        proc.kill()
-        for w in alive(workers):
-            w.kill()
+    assert_workers_die_with(proc, workers, 1)
