@@ -57,8 +57,6 @@ __all__ = [
     "Atmosphere",
     "exponential_density",
     "exponential_pressure",
-    "mars_density",
-    "mars_pressure",
     "us76_density",
     "us76_pressure",
     "us76_speed_of_sound",
@@ -473,31 +471,8 @@ MARS_SURFACE_DENSITY = MARS_SURFACE_PRESSURE / (MARS_GAS_CONSTANT * MARS_TEMPERA
 MARS_SPEED_OF_SOUND = math.sqrt(MARS_GAMMA * MARS_GAS_CONSTANT * MARS_TEMPERATURE)
 
 
-@_array_in_array_out
-def mars_pressure(h):
-    """Mars pressure ``p = p0 exp(-h / H)`` [Pa], p0 = 636 Pa, H = 11.1 km [3]_ [4]_.
-
-    Parameters
-    ----------
-    h : float, array or casadi SX/MX/DM
-        Geometric altitude above the mean radius [m].
-    """
-    return exponential_pressure(h, MARS_SURFACE_PRESSURE, MARS_SCALE_HEIGHT)
-
-
-@_array_in_array_out
-def mars_density(h):
-    """Mars density ``rho = p / (R T)`` [kg/m^3] of the isothermal model, 0.01579 at h = 0.
-
-    Parameters
-    ----------
-    h : float, array or casadi SX/MX/DM
-        Geometric altitude above the mean radius [m].
-    """
-    return exponential_density(h, MARS_SURFACE_DENSITY, MARS_SCALE_HEIGHT)
-
-
 _MODELS = ("exponential", "us76", "none", "mars", "isothermal")
+_ISOTHERMAL = ("mars", "isothermal")  # exponential air at one temperature
 
 #: Placeholder temperature [K] and speed of sound [m/s] of the vacuum model ``"none"``: the
 #: US76 sea-level values, so that a Mach number V / a stays finite where there is no air.
@@ -617,14 +592,20 @@ class Atmosphere:
             return us76_density(h)
         if self.model == "none":
             return _constant_like(h, 0.0)
-        if self.model == "mars":
-            return mars_density(h)
+        if self.model in _ISOTHERMAL:
+            rho0, scale, _, _, _ = self._isothermal
+            return exponential_density(h, rho0, scale)
         return exponential_density(h, self.sea_level_density, self.scale_height)
 
     @property
-    def _isothermal_pressure(self):
-        """``rho0 R T`` [Pa]: the isothermal model's pressure at h = 0."""
-        return self.sea_level_density * self.gas_constant * self.isothermal_temperature
+    def _isothermal(self):
+        """``(rho0 [kg/m^3], H [m], T [K], R [J/(kg K)], gamma)`` of an isothermal model:
+        Mars's constants [3]_ for ``"mars"``, the fields for ``"isothermal"``."""
+        if self.model == "mars":
+            return (MARS_SURFACE_DENSITY, MARS_SCALE_HEIGHT, MARS_TEMPERATURE,
+                    MARS_GAS_CONSTANT, MARS_GAMMA)
+        return (self.sea_level_density, self.scale_height, self.isothermal_temperature,
+                self.gas_constant, self.gamma)
 
     def pressure(self, h):
         """Pressure [Pa] at geometric altitude h [m]; exactly 0 for ``"none"``."""
@@ -632,10 +613,9 @@ class Atmosphere:
             return us76_pressure(h)
         if self.model == "none":
             return _constant_like(h, 0.0)
-        if self.model == "mars":
-            return mars_pressure(h)
-        if self.model == "isothermal":
-            return exponential_pressure(h, self._isothermal_pressure, self.scale_height)
+        if self.model in _ISOTHERMAL:  # p = rho R T
+            rho0, scale, temperature, gas_constant, _ = self._isothermal
+            return exponential_pressure(h, rho0 * gas_constant * temperature, scale)
         return exponential_pressure(h, SEA_LEVEL_PRESSURE, self.scale_height)
 
     def temperature(self, h):
@@ -644,10 +624,8 @@ class Atmosphere:
         (``"isothermal"``) or the placeholder `VACUUM_TEMPERATURE` (``"none"``)."""
         if self.model == "none":
             return _constant_like(h, VACUUM_TEMPERATURE)
-        if self.model == "mars":
-            return _constant_like(h, MARS_TEMPERATURE)
-        if self.model == "isothermal":
-            return _constant_like(h, self.isothermal_temperature)
+        if self.model in _ISOTHERMAL:
+            return _constant_like(h, self._isothermal[2])
         return us76_temperature(h)
 
     def speed_of_sound(self, h):
@@ -656,9 +634,7 @@ class Atmosphere:
         (``"isothermal"``) or the placeholder `VACUUM_SPEED_OF_SOUND` (``"none"``)."""
         if self.model == "none":
             return _constant_like(h, VACUUM_SPEED_OF_SOUND)
-        if self.model == "mars":
-            return _constant_like(h, MARS_SPEED_OF_SOUND)
-        if self.model == "isothermal":
-            return _constant_like(h, math.sqrt(self.gamma * self.gas_constant
-                                               * self.isothermal_temperature))
+        if self.model in _ISOTHERMAL:  # a = sqrt(gamma R T)
+            _, _, temperature, gas_constant, gamma = self._isothermal
+            return _constant_like(h, math.sqrt(gamma * gas_constant * temperature))
         return us76_speed_of_sound(h)
